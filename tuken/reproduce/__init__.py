@@ -1,0 +1,25 @@
+"""One function per dissertation table, equation group or figure: printed beside reproduced.
+
+Each function computes its values with ``tuken`` code from the dissertation's stated inputs and
+returns a :class:`tuken.scorecard.ComparisonTable` (printed values come from
+:mod:`tuken.reference`, typed once from the text, and appear only in the "printed" column).
+:func:`all_tables` collects every group for the scorecard page and its tests.
+"""
+from __future__ import annotations
+
+import importlib
+
+from ..scorecard import ComparisonTable
+
+#: modules that contribute comparison groups; each exposes ``TABLES``: name -> function
+MODULES = ("tuken.reproduce.sec5_1",)
+
+
+def all_tables(modules=MODULES) -> dict[str, ComparisonTable]:
+    """Run every registered reproduction and return {name: ComparisonTable}."""
+    out = {}
+    for modname in modules:
+        mod = importlib.import_module(modname)
+        for name, fn in mod.TABLES.items():
+            out[name] = fn()
+    return out
