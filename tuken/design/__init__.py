@@ -1,0 +1,30 @@
+"""tuken.design: controller design of Chapter 5 of Tuken (1991).
+
+RST pole-zero placement with the modified observer search (Sections 5.2-5.3), design
+reports, Smith predictor (5.4), feedforward compensator (5.5, Fortran ``feedcom``),
+the runtime controller with actuator limits and anti-windup (5.6), the safe controller
+and safe feedforward of the adaptive regulator (Eqs 5.23-5.25, 5.31), and the
+recomputation of the printed designs of Chapter 6.
+
+All polynomials are coefficient arrays in descending powers of z.
+"""
+from tuken.design.placement import (DesiredModel, SearchStep, PolePlacementDesign,
+                                    desired_model, pole_placement, second_order_poles)
+from tuken.design.report import DesignReport, StepResponse, closed_loop_step
+from tuken.design.feedforward import FeedforwardDesign, feedforward, zero_test
+from tuken.design.smith import SmithPredictor
+from tuken.design.controller import RSTController, LoopSimulation, simulate_loop
+from tuken.design.safe import (safe_controller, safe_feedforward, safe_plant,
+                               parameters_reasonable, engine_design)
+from tuken.design.reproduce import (reproduce_equations, reproduction_designs,
+                                    rounding_sensitivity, SETUPS)
+from tuken.design._discrete import zoh, tustin
+
+__all__ = [
+    "DesiredModel", "SearchStep", "PolePlacementDesign", "desired_model", "pole_placement",
+    "second_order_poles", "DesignReport", "StepResponse", "closed_loop_step",
+    "FeedforwardDesign", "feedforward", "zero_test", "SmithPredictor", "RSTController",
+    "LoopSimulation", "simulate_loop", "safe_controller", "safe_feedforward", "safe_plant",
+    "parameters_reasonable", "engine_design", "reproduce_equations",
+    "reproduction_designs", "rounding_sensitivity", "SETUPS", "zoh", "tustin",
+]
