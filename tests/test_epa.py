@@ -254,6 +254,8 @@ def test_nan_measurement_gives_invalid_report(ref):
     tr.torque_ftlb[10] = np.nan
     rep = validate(ref, tr)
     assert not rep.valid and "NaN" in rep.notes[0]
+    assert "verdict: INVALID" in rep.to_text()          # renders without limits
+    assert "FAIL" in rep._repr_html_()
 
 
 def test_report_renderings(ref):

@@ -195,7 +195,9 @@ class ValidationItem:
             return f"{self.low:.4g} to {self.high:.4g}{u}"
         if self.high is not None:
             return f"≤ {self.high:.4g}{u}"
-        return f"≥ {self.low:.4g}{u}"
+        if self.low is not None:
+            return f"≥ {self.low:.4g}{u}"
+        return "–"
 
     def as_dict(self) -> dict:
         return {"quantity": self.quantity, "statistic": self.statistic, "value": self.value,

@@ -1,0 +1,41 @@
+"""The four control strategies of Chapter 6 (plus the zero-cancelling one-shot variant).
+
+=====================  ==============================================  ===========
+name                   class                                           dissertation
+=====================  ==============================================  ===========
+``one-shot``           :class:`OneShot` (no zero cancellation)         6.1, Table 6.5
+``one-shot-cancel``    :class:`OneShot` ``(cancel_zeros=True)``        6.1, Table 6.6
+``gain-scheduling``    :class:`GainScheduling`                         6.2, Table 6.7
+``adaptive``           :class:`AdaptiveRegulator`                      6.3, Table 6.12
+``fixed``              :class:`FixedController`                        6.5/6.6, Table 6.13
+=====================  ==============================================  ===========
+
+Every strategy has the interface of :class:`tuken.strategies.base.Strategy`:
+``prepare(cell, rng)``, ``begin(torque0, speed0)``, ``control(sample, r, de, u_prev)``
+and ``observe(sample, u, de)``; :func:`tuken.run.run_cycle` drives them.
+"""
+from .base import (Action, ActuatorLimits, RSTLaw, STRATEGY_NAMES, Sample, Strategy, Timing,
+                   control_timing, interp_poly_sets)
+from .oneshot import OneShot, OneShotDesign, design_from_models, identify_cell
+from .fixed import FixedController
+from .scheduling import GainScheduling
+from .adaptive import AdaptiveRegulator
+
+__all__ = ["Action", "ActuatorLimits", "RSTLaw", "STRATEGY_NAMES", "Sample", "Strategy", "Timing",
+           "control_timing", "interp_poly_sets", "OneShot", "OneShotDesign", "design_from_models",
+           "identify_cell", "FixedController", "GainScheduling", "AdaptiveRegulator", "make_strategy"]
+
+
+def make_strategy(name: str, **options) -> Strategy:
+    """A fresh strategy by its CLI name (see the table above); ``options`` go to the class."""
+    if name == "one-shot":
+        return OneShot(cancel_zeros=False, **options)
+    if name == "one-shot-cancel":
+        return OneShot(cancel_zeros=True, **options)
+    if name == "gain-scheduling":
+        return GainScheduling(**options)
+    if name == "adaptive":
+        return AdaptiveRegulator(**options)
+    if name == "fixed":
+        return FixedController(**options)
+    raise ValueError(f"unknown strategy {name!r}; choose one of {', '.join(STRATEGY_NAMES)}")

@@ -1,0 +1,441 @@
+"""Common machinery of the four control strategies of Chapter 6.
+
+A strategy is prepared once on a test cell (step tests, identification, design -- or
+nothing, for the fixed controller) and then asked for one control action per control
+period by :func:`tuken.run.run_cycle`.  Everything a strategy needs from the cell during
+the cycle comes in a :class:`Sample`; everything it decides goes out as a
+:class:`Action`.
+
+Timing (``PROGRAM ONESHOT`` / ``PROGRAM ENGINE``): each second of the cycle is split
+into ``periods_per_second`` control periods of ``h = 1/periods_per_second`` s; in each
+period the cell is read ``reads_per_period`` times at equal spacing (1 for ONESHOT,
+10 -- i.e. 50 Hz -- for ENGINE's estimator); the control action is computed right
+after the first read of the period; the speed reference of second ``j`` is sent to
+the dynamometer controller in period ``speed_output_period`` (ONESHOT: ``KDEL``,
+ENGINE: 2), and the measurement recorded for second ``j`` is the read of that period.
+
+Actuator convention: the controller output ``u`` is the throttle-actuator position in
+actuator counts relative to the position at the start of the cycle (the listing's
+``CON``); the cell is sent relative integer steps (``ISTEP``).  Position limits follow
+the listing: a step may move the measured position voltage ``C`` only inside
+``[c_low, c_high]`` (ONESHOT 1.40-4.40 V, ENGINE 1.40-4.00 V), ``counts_per_volt``
+(490.2) counts per volt, a positive step lowering ``C``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Sample", "Action", "Timing", "Strategy", "control_timing", "ActuatorLimits",
+           "RSTLaw", "interp_poly_sets", "STRATEGY_NAMES"]
+
+STRATEGY_NAMES = ("one-shot", "one-shot-cancel", "gain-scheduling", "adaptive", "fixed")
+
+
+# --------------------------------------------------------------------------------------
+# the test cell port
+# --------------------------------------------------------------------------------------
+def default_cell(seed: int = 0, **options):
+    """The default simulated test cell (``tuken.plant.SimulatedTestCell``)."""
+    try:
+        from tuken.plant import SimulatedTestCell
+    except ImportError as exc:
+        raise RuntimeError(f"the simulated test cell is not available ({exc}); "
+                           "pass cell= explicitly") from None
+    return SimulatedTestCell(seed=seed, **options)
+
+
+class _Port:
+    """The few cell operations the run loop and the strategies use.
+
+    Wraps a ``tuken.plant`` test cell; any object that already has these methods is
+    used directly (that is how the tests drive the loop with a known linear cell).
+    """
+
+    def __init__(self, cell):
+        self.cell = cell
+
+    def startup(self):
+        return self.cell.startup()
+
+    def to_idle(self):
+        """Back to idle (1200 rpm, about zero torque) after the step tests (``START``)."""
+        f = getattr(self.cell, "to_idle", None)
+        return f() if callable(f) else self.cell.startup()
+
+    def shutdown(self):
+        try:
+            return self.cell.shutdown()
+        except Exception:  # a shutdown after a safety stop must not raise
+            return None
+
+    def read(self) -> Sample:
+        return self.cell.read()
+
+    def command(self, steps: int):
+        return self.cell.command(int(steps))
+
+    def set_speed_reference(self, rpm: float):
+        return self.cell.set_speed_reference(float(rpm))
+
+    def advance(self, dt: float):
+        return self.cell.advance(float(dt))
+
+    def step_tests(self, throttle_step, speed_step, speed_rpm=None):
+        return self.cell.step_tests(throttle_step, speed_step, speed_rpm=speed_rpm)
+
+    def describe(self) -> dict:
+        d = getattr(self.cell, "describe", None)
+        return d() if callable(d) else {"cell": type(self.cell).__name__}
+
+    @property
+    def time_s(self) -> float:
+        return float(getattr(self.cell, "time_s", 0.0))
+
+
+def _port(cell):
+    return cell if isinstance(cell, _Port) else _Port(cell)
+
+
+
+# --------------------------------------------------------------------------------------
+# data passed between the run loop and a strategy
+# --------------------------------------------------------------------------------------
+@dataclass
+class Sample:
+    """One read of the cell (what ``AING`` returns, in engineering units).
+
+    ``speed_rpm``: measured engine speed; ``torque_ftlb``: measured (prefiltered) load
+    torque; ``position_v``: actuator position voltage; ``t``: cell clock (s).
+    """
+    t: float
+    speed_rpm: float
+    torque_ftlb: float
+    position_v: float
+
+
+@dataclass
+class Action:
+    """What a strategy decides in one control period.
+
+    ``u``: absolute actuator command (counts from the cycle start, after limits);
+    ``u_unlimited``: before limits; ``abort``: stop the run (with ``reason``).
+    ``params``: the controller/estimator parameters worth recording this period
+    (name -> float); ``fallback``: a reason string if a fallback was used this period.
+    """
+    u: float
+    u_unlimited: float
+    abort: bool = False
+    reason: str = ""
+    params: dict = field(default_factory=dict)
+    fallback: str = ""
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Control timing of a strategy (see module docstring)."""
+    periods_per_second: int
+    reads_per_period: int = 1
+    speed_output_period: int = 0
+    delay_periods: int = 0
+
+    def __post_init__(self):
+        if self.periods_per_second < 1 or self.reads_per_period < 1:
+            raise ValueError("periods_per_second and reads_per_period must be >= 1")
+        if not 0 <= self.speed_output_period < self.periods_per_second:
+            raise ValueError("speed_output_period must lie in [0, periods_per_second)")
+
+    @property
+    def h(self) -> float:
+        """Control period (s)."""
+        return 1.0 / self.periods_per_second
+
+    @property
+    def read_dt(self) -> float:
+        return self.h / self.reads_per_period
+
+
+def control_timing(kp: int) -> tuple[int, int]:
+    """Control frequency (Hz) and Smith-predictor delay (periods) from the estimated delay.
+
+    ``kp`` is the estimated throttle-torque delay in 50 Hz samples (0.02 s each); the
+    table is the one at the start of ``PROGRAM ONESHOT`` (``KDEL``/``FSAMPLE``): the
+    period is chosen so that ``KDEL`` control periods are closest to the delay, with
+    4-7 Hz the allowed rates.  Returns ``(fsample, kdel)``.
+
+    Finding: the listing's periods are 1/7 .. 1/4 s = 0.143-0.25 s, not the 0.15-0.30 s
+    stated in Section 5.6; and the table is undefined for ``kp < 1`` (we use 5 Hz,
+    ``kdel = 0``) and stops at ``kp = 29`` (0.58 s); longer delays keep 5 Hz with
+    ``kdel = 3`` in the listing, which no longer matches the delay -- here ``kdel`` is
+    then ``round(kp*0.02*5)`` instead (documented difference).
+    """
+    kp = int(kp)
+    if kp < 6:
+        return 5, 0
+    table = ((6, 7, 1), (8, 6, 1), (10, 5, 1), (12, 4, 1), (14, 7, 2), (16, 6, 2),
+             (19, 5, 2), (23, 4, 2), (26, 6, 3), (29, 5, 3))
+    fs, kdel = 5, 0
+    for lo, f, k in table:
+        if kp >= lo:
+            fs, kdel = f, k
+    if kp > 32:
+        kdel = int(round(kp * 0.02 * fs))
+    return fs, kdel
+
+
+# --------------------------------------------------------------------------------------
+# actuator limits
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ActuatorLimits:
+    """Position limits of the listing: ``IMAX=(C-c_low)*k``, ``IMIN=(C-c_high)*k``.
+
+    ``trip_low``/``trip_high``: the limit-switch window of ``C`` outside which the run
+    is stopped (ONESHOT 1.20/4.60 V, ENGINE 0.80/4.80 V).
+    """
+    c_low: float = 1.40
+    c_high: float = 4.40
+    counts_per_volt: float = 490.2
+    trip_low: float = 1.20
+    trip_high: float = 4.60
+
+    def step_bounds(self, position_v: float) -> tuple[float, float]:
+        """Allowed relative step ``(IMIN, IMAX)`` at the measured position voltage."""
+        k = self.counts_per_volt
+        return (position_v - self.c_high) * k, (position_v - self.c_low) * k
+
+    def tripped(self, position_v: float) -> bool:
+        return not (self.trip_low <= position_v <= self.trip_high)
+
+
+ONESHOT_LIMITS = ActuatorLimits()
+ENGINE_LIMITS = ActuatorLimits(c_low=1.40, c_high=4.00, trip_low=0.80, trip_high=4.80)
+
+
+# --------------------------------------------------------------------------------------
+# polynomial helpers
+# --------------------------------------------------------------------------------------
+def _pad_end(p, n):
+    """Multiply by z^(n-len(p)): the same causal law written with higher degree."""
+    p = np.asarray(p, float)
+    return np.concatenate([p, np.zeros(n - len(p))])
+
+
+def interp_poly_sets(sets, x_nodes, x):
+    """Linear interpolation of coefficient sets between nodes (Section 6.2).
+
+    ``sets``: list (one per node) of tuples of polynomials; polynomials of different
+    degree at different nodes are brought to the same degree by multiplying with a
+    power of z (padding zeros at the end), which does not change the law they describe.
+    Outside the node range the nearest node's set is used (no extrapolation).
+    """
+    x_nodes = np.asarray(x_nodes, float)
+    if x <= x_nodes[0]:
+        i, w = 0, 0.0
+    elif x >= x_nodes[-1]:
+        i, w = len(x_nodes) - 2, 1.0
+    else:
+        i = int(np.searchsorted(x_nodes, x) - 1)
+        w = (x - x_nodes[i]) / (x_nodes[i + 1] - x_nodes[i])
+    if len(x_nodes) == 1:
+        return sets[0]
+    out = []
+    for k in range(len(sets[0])):
+        n = max(len(s[k]) for s in sets)
+        p0 = _pad_end(sets[i][k], n)
+        p1 = _pad_end(sets[i + 1][k], n)
+        out.append((1 - w) * p0 + w * p1)
+    return tuple(out)
+
+
+# --------------------------------------------------------------------------------------
+# the RST + Smith + feedforward law in plain floats
+# --------------------------------------------------------------------------------------
+class RSTLaw:
+    """``R u_fb = T (r - e_m) - S y_hat`` with Smith predictor and feedforward (Fig 5.5).
+
+    The loop of ``PROGRAM ONESHOT`` (``Y1``, ``Y``, ``ER1``..``ER4``, ``CON1``, ``DIS``)
+    written with the design's polynomials, in plain Python floats (this runs once per
+    control period; numpy per sample would dominate the cycle time):
+
+    * Smith model ``A y1 = B u_fb`` driven by the feedback part ``u_fb`` (``CON1``),
+      ``y_hat = y1 + offset`` (``Y = Y1 + AVE``), mismatch ``e_m = y - y_hat(t-k)``
+      (``ER1``);
+    * RST law on ``w = r - e_m`` (``ER2``) and ``y_hat``: ``R u_fb = T w - S y_hat``
+      (``ER3``/``ER4``/``CON1`` -- the listing filters ``S/T y_hat`` recursively, which
+      is the same law when T is stable; FIR sums here have no such restriction);
+    * feedforward ``C u_ff = D de`` on the speed-reference change ``de`` (``DIS``);
+    * ``u = u_fb + u_ff``, limited; anti-reset windup per Section 5.6: when the
+      limited output differs from the computed one, the feedback part is back-calculated
+      from the applied value (``u_fb = u_applied - u_ff``) before it enters the R
+      recursion and the Smith model, which stops the integrator (``(z-1)`` in R) from
+      winding up.  ``antiwindup=False`` is the listing (the unlimited ``CON1`` is kept).
+
+    The tuken.design ``RSTController`` implements the same law with numpy; this class is
+    a small plain-float adapter with a ``set_coefficients`` that keeps the signal
+    histories (bumpless coefficient changes for gain scheduling and the adaptive
+    regulator: the next output continues from the stored past inputs and outputs).
+    """
+
+    def __init__(self, R, S, T, b, a, delay: int, ff_num=(0.0,), ff_den=(1.0,),
+                 offset: float = 0.0, antiwindup: bool = True):
+        self.antiwindup = bool(antiwindup)
+        self.offset = float(offset)
+        self.delay = int(delay)
+        nh = 40
+        self.h_w = [0.0] * nh      # w(t-i)
+        self.h_y = [0.0] * nh      # y_hat(t-i)
+        self.h_u = [0.0] * nh      # u_fb(t-1-i)
+        self.h_y1 = [0.0] * nh     # y1(t-1-i) delay-free model output (no offset)
+        self.h_yh = [self.offset] * nh  # y_hat(t-1-i) with offset (for the mismatch)
+        self.h_d = [0.0] * nh      # de(t-i)
+        self.h_ff = [0.0] * nh     # u_ff(t-1-i)
+        self.set_coefficients(R, S, T, b, a, delay, ff_num, ff_den)
+
+    def set_coefficients(self, R, S, T, b=None, a=None, delay=None, ff_num=None, ff_den=None):
+        R = [float(v) for v in R]
+        r0 = R[0]
+        if r0 == 0 or not all(math.isfinite(v) for v in R):
+            raise ValueError("R must have a non-zero finite leading coefficient")
+        n = len(R)
+        S = [float(v) / r0 for v in S]
+        T = [float(v) / r0 for v in T]
+        if len(S) > n or len(T) > n:
+            raise ValueError("non-causal controller: deg S or deg T exceeds deg R")
+        self.r = [v / r0 for v in R[1:]]
+        self.s = [0.0] * (n - len(S)) + S
+        self.t = [0.0] * (n - len(T)) + T
+        if b is not None:
+            b = [float(v) for v in b]
+            a = [float(v) for v in a]
+            a0 = a[0]
+            na = len(a) - 1
+            if len(b) > na:
+                raise ValueError("Smith model must be strictly proper")
+            self.ma = [v / a0 for v in a[1:]]
+            bb = [0.0] * (na + 1 - len(b)) + [v / a0 for v in b]
+            self.mb = bb[1:]
+        if delay is not None:
+            self.delay = int(delay)
+        if ff_num is not None:
+            num = [float(v) for v in ff_num]
+            den = [float(v) for v in ff_den]
+            d0 = den[0]
+            m = len(den)
+            if len(num) > m:
+                raise ValueError("feedforward compensator must be proper")
+            self.fn = [0.0] * (m - len(num)) + [v / d0 for v in num]
+            self.fd = [v / d0 for v in den[1:]]
+
+    @staticmethod
+    def _push(hist, v):
+        hist.pop()
+        hist.insert(0, v)
+
+    def predict(self) -> float:
+        """Delay-free model output at this period, from past inputs."""
+        y1 = 0.0
+        for i, c in enumerate(self.ma):
+            y1 -= c * self.h_y1[i]
+        for i, c in enumerate(self.mb):
+            y1 += c * self.h_u[i]
+        return y1
+
+    def step(self, r: float, y: float, de: float, bounds=(-math.inf, math.inf),
+             u_prev: float = 0.0):
+        """One control period.  ``bounds``: absolute limits on ``u`` for this period.
+
+        Returns ``(u_applied, u_unlimited, y_hat, e_m)``.
+        """
+        y1 = self.predict()
+        yhat = y1 + self.offset
+        ydel = yhat if self.delay == 0 else self.h_yh[self.delay - 1]
+        em = y - ydel
+        w = r - em
+        self._push(self.h_w, w)
+        self._push(self.h_y, yhat)
+        v = 0.0
+        for i, c in enumerate(self.t):
+            v += c * self.h_w[i]
+        for i, c in enumerate(self.s):
+            v -= c * self.h_y[i]
+        for i, c in enumerate(self.r):
+            v -= c * self.h_u[i]
+        ufb = v
+        # feedforward
+        self._push(self.h_d, de)
+        uff = 0.0
+        for i, c in enumerate(self.fn):
+            uff += c * self.h_d[i]
+        for i, c in enumerate(self.fd):
+            uff -= c * self.h_ff[i]
+        self._push(self.h_ff, uff)
+        total = ufb + uff
+        lo, hi = bounds
+        applied = min(max(total, lo), hi)
+        if self.antiwindup and applied != total:
+            ufb = applied - uff
+        self._push(self.h_u, ufb)
+        self._push(self.h_y1, y1)
+        self._push(self.h_yh, yhat)
+        return applied, total, yhat, em
+
+    def hold(self):
+        """Repeat the last feedback and feedforward outputs (ENGINE's small-command hold)."""
+        self.h_u[0] = self.h_u[1]
+        self.h_ff[0] = self.h_ff[1]
+
+
+# --------------------------------------------------------------------------------------
+# strategy base class
+# --------------------------------------------------------------------------------------
+class Strategy:
+    """Base class: ``prepare(cell, rng)`` once, ``begin(ctx)`` before the cycle, then
+    ``control(j, period, sample, r, de)`` once per control period and, for
+    strategies that estimate during the cycle, ``observe(sample)`` at every read.
+
+    Attributes set by ``prepare``: ``timing`` (:class:`Timing`), ``limits``
+    (:class:`ActuatorLimits`), ``info`` (dict of what identification/design found,
+    JSON-serialisable), ``prepared``.
+    """
+
+    name = "strategy"
+    limits = ONESHOT_LIMITS
+    #: the cell option "lose small serial commands" (Section 5.6) is not this strategy's
+    serial_small_command_loss = False
+
+    def __init__(self):
+        self.timing: Timing | None = None
+        self.info: dict = {}
+        self.prepared = False
+
+    # overridden -------------------------------------------------------------------
+    def prepare(self, cell, rng=None) -> None:
+        raise NotImplementedError
+
+    def begin(self, torque0: float, speed0: float) -> None:
+        """Reset the loop state; ``torque0`` is the averaged idle torque (``AVE``)."""
+        raise NotImplementedError
+
+    def control(self, sample: Sample, r: float, de: float, u_prev: float) -> Action:
+        raise NotImplementedError
+
+    def observe(self, sample: Sample, u: float, de: float) -> None:
+        """Called at every read after ``control`` (default: nothing)."""
+        return None
+
+    # helpers ----------------------------------------------------------------------
+    def describe(self) -> dict:
+        d = {"strategy": self.name}
+        if self.timing is not None:
+            d.update(h_s=self.timing.h, periods_per_second=self.timing.periods_per_second,
+                     reads_per_period=self.timing.reads_per_period,
+                     speed_output_period=self.timing.speed_output_period,
+                     delay_periods=self.timing.delay_periods)
+        d.update(self.info)
+        return d
+
+    def __repr__(self):
+        return f"<{type(self).__name__} {self.name!r}{' prepared' if self.prepared else ''}>"

@@ -1,0 +1,192 @@
+"""Self-tuning control with one-shot estimation and design (Sections 4.4.1, 5.3.1, 6.1).
+
+``PROGRAM ONESHOT``: two open-loop step tests at idle (``IDENT``: a 100-count throttle
+step and a 100 rpm speed-reference step, 50 Hz, 500 samples, step after sample 250),
+structure and delay search over the six PMF models (``parest``), control period from
+the estimated throttle delay (the ``KDEL``/``FSAMPLE`` table, :func:`control_timing`),
+pole-zero placement with integrator, with or without cancellation of the process zeros
+(``design``/``control*``), feedforward compensator (``feedcom``), and then the cycle
+with these fixed parameters, the Smith predictor and the actuator limits.
+
+Differences from the listing (documented, see ``notes/findings_strategies.md``):
+
+* anti-reset windup as Section 5.6 describes it (the listing has none:
+  ``ISS = CON1 + DIS`` keeps the unlimited command) -- ``antiwindup=False`` restores
+  the listing;
+* the desired time constant is the text's 0.25 s (ONESHOT's ``design`` uses 0.30 s);
+* the speed-reference change ``DE`` switches to the new second in the period the speed
+  reference is sent (the listing tests the second counter ``j`` instead of the period
+  counter ``jj``, ``if(j.lt.(6+kdel))``, which only matters in the first seconds and is
+  taken to be a slip: ENGINE has ``if(jj.lt.8)``).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .base import (Action, ONESHOT_LIMITS, RSTLaw, Sample, Strategy, Timing, control_timing)
+
+__all__ = ["OneShot", "OneShotDesign", "design_from_models", "identify_cell"]
+
+#: size of the identification steps (``IDENT``: ``iac1 = 100`` counts, 1300 -> 1200 rpm)
+THROTTLE_STEP = 100.0
+SPEED_STEP = 100.0
+
+
+class OneShotDesign:
+    """Everything the one-shot procedure designs from one pair of identified models.
+
+    Attributes: ``gp``, ``gd`` (identified continuous models, ``Candidate``-like with
+    ``num``, ``den``, ``delay_s``), ``fsample``, ``kdel``, ``h``, ``b``, ``a``
+    (delay-free throttle model at ``h``), ``placement`` (``PolePlacementDesign``),
+    ``ff`` (``FeedforwardDesign``), ``ff_num``/``ff_den`` (compensator with its extra
+    delay folded in), ``problems`` (reasons the design is doubtful), ``R``, ``S``, ``T``.
+    """
+
+    def __init__(self, gp, gd, *, cancel_zeros=False, tau=0.25, observer="search", h=None,
+                 kdel=None, integrator=True):
+        from tuken.design import pole_placement
+        from tuken.design.feedforward import feedforward
+        from tuken.ident import discretize
+
+        self.gp, self.gd = gp, gd
+        self.problems: list[str] = []
+        kp = int(round(gp.delay_s / 0.02))
+        if h is None:
+            fs, kd = control_timing(kp)
+            self.fsample, self.h = fs, 1.0 / fs
+        else:
+            self.h = float(h)
+            self.fsample = int(round(1.0 / self.h))
+            if abs(self.fsample * self.h - 1.0) > 1e-9:
+                raise ValueError(f"control period {h} s does not divide one second")
+            kd = int(round(gp.delay_s / self.h))
+        self.kdel = int(kd if kdel is None else kdel)
+        self.kp = kp
+        dm = discretize(gp.num, gp.den, self.h)
+        self.b, self.a = np.asarray(dm.num, float), np.asarray(dm.den, float)
+        self.placement = pole_placement(self.b, self.a, self.h, tau=tau, integrator=integrator,
+                                        cancel_zeros=cancel_zeros, observer=observer)
+        if not self.placement.implementable:
+            self.problems.extend(self.placement.report.reasons)
+        self.R, self.S, self.T = self.placement.R, self.placement.S, self.placement.T
+        self.ff = feedforward((gp.num, gp.den), (gd.num, gd.den), self.h,
+                              delay_p=gp.delay_s, delay_d=gd.delay_s)
+        num, den = np.asarray(self.ff.num, float), np.asarray(self.ff.den, float)
+        if self.ff.delay:
+            den = np.concatenate([den, np.zeros(self.ff.delay)])
+        if not self.ff.stable:
+            self.problems.append("feedforward compensator unstable: not applied")
+            num, den = np.zeros(1), np.ones(1)
+        self.ff_num, self.ff_den = num, den
+
+    def summary(self) -> dict:
+        def tf(c):
+            return {"model": int(getattr(c, "model", 0)), "num": [float(v) for v in c.num],
+                    "den": [float(v) for v in c.den], "delay_s": float(c.delay_s)}
+        return {
+            "throttle_model": tf(self.gp), "speed_model": tf(self.gd),
+            "kp": self.kp, "fsample_hz": self.fsample, "kdel": self.kdel, "h_s": self.h,
+            "b_z": self.b.tolist(), "a_z": self.a.tolist(),
+            "R": np.asarray(self.R).tolist(), "S": np.asarray(self.S).tolist(),
+            "T": np.asarray(self.T).tolist(), "a_o": float(self.placement.a_o),
+            "feedforward": {"num": self.ff_num.tolist(), "den": self.ff_den.tolist(),
+                            "kind": self.ff.kind},
+            "problems": list(self.problems),
+        }
+
+
+def design_from_models(gp, gd, **kw) -> OneShotDesign:
+    """:class:`OneShotDesign` from two identified models (any objects with ``num``,
+    ``den`` (continuous, descending powers of s) and ``delay_s``)."""
+    return OneShotDesign(gp, gd, **kw)
+
+
+def identify_cell(cell, *, speed_rpm=None, models=(1, 2, 3, 4, 5, 6), method="pmf", **ident_options):
+    """Both step tests of ``IDENT`` on ``cell`` and the structure/delay search of ``parest``.
+
+    Returns ``(gp, gd, records)`` -- the selected throttle-torque and speed-torque
+    candidates (``tuken.ident.Candidate``) and the two ``StepIdentification`` results.
+    Raises RuntimeError if no admissible model is found (the run reports it as a failed
+    preparation).
+    """
+    from tuken.ident import identify_step
+
+    rec_p, rec_d = cell.step_tests(THROTTLE_STEP, SPEED_STEP, speed_rpm=speed_rpm)
+    idp = identify_step(rec_p.y, THROTTLE_STEP, step_index=rec_p.step_index, h=rec_p.h,
+                        models=models, method=method, **ident_options)
+    idd = identify_step(rec_d.y, SPEED_STEP, step_index=rec_d.step_index, h=rec_d.h,
+                        models=models, method=method, **ident_options)
+    if idp.best is None:
+        raise RuntimeError("throttle-torque identification found no admissible model")
+    if idd.best is None:
+        raise RuntimeError("speed-torque identification found no admissible model")
+    return idp.best, idd.best, (idp, idd)
+
+
+class _FixedRSTStrategy(Strategy):
+    """Shared run-time part of the one-shot and fixed strategies: one RST law."""
+
+    design: OneShotDesign
+
+    def __init__(self, antiwindup=True):
+        super().__init__()
+        self.antiwindup = antiwindup
+        self.law: RSTLaw | None = None
+
+    def _set_timing(self, d: OneShotDesign):
+        self.timing = Timing(periods_per_second=d.fsample, reads_per_period=1,
+                             speed_output_period=min(d.kdel, d.fsample - 1), delay_periods=d.kdel)
+
+    def begin(self, torque0: float, speed0: float) -> None:
+        d = self.design
+        self.law = RSTLaw(d.R, d.S, d.T, d.b, d.a, d.kdel, d.ff_num, d.ff_den,
+                          offset=torque0, antiwindup=self.antiwindup)
+
+    def control(self, sample: Sample, r: float, de: float, u_prev: float) -> Action:
+        lo, hi = self.limits.step_bounds(sample.position_v)
+        u, uu, yhat, em = self.law.step(r, sample.torque_ftlb, de, (u_prev + lo, u_prev + hi))
+        return Action(u=u, u_unlimited=uu, params={"y_hat": yhat, "e_m": em})
+
+
+class OneShot(_FixedRSTStrategy):
+    """One-shot self-tuning control (``PROGRAM ONESHOT``).
+
+    Parameters
+    ----------
+    cancel_zeros : bool
+        Cancel the process zeros in the pole placement (Table 6.6) or not (Table 6.5).
+    tau : float
+        Desired closed-loop time constant (s), Section 5.3.1: 0.25.
+    models : tuple
+        PMF structures searched (Section 4.4.1: all six).
+    method : str
+        Identification method of :func:`tuken.ident.identify_step` (``"pmf"``, or the
+        listing's ``"pmf-1991"``).
+    antiwindup : bool
+        Section 5.6's anti-reset windup (True) or the listing's loop (False).
+    ident_options : dict
+        Further keywords of ``identify_step`` (e.g. ``refine_delay=False``).
+    """
+
+    limits = ONESHOT_LIMITS
+
+    def __init__(self, cancel_zeros: bool = False, tau: float = 0.25, models=(1, 2, 3, 4, 5, 6),
+                 method: str = "pmf", antiwindup: bool = True, observer="search",
+                 ident_options: dict | None = None):
+        super().__init__(antiwindup)
+        self.ident_options = dict(ident_options or {})
+        if tau <= 0:
+            raise ValueError("tau must be a positive time constant (s)")
+        self.cancel_zeros = bool(cancel_zeros)
+        self.name = "one-shot-cancel" if cancel_zeros else "one-shot"
+        self.tau, self.models, self.method, self.observer = float(tau), tuple(models), method, observer
+
+    def prepare(self, cell, rng=None) -> None:
+        gp, gd, _ = identify_cell(cell, models=self.models, method=self.method, **self.ident_options)
+        self.design = OneShotDesign(gp, gd, cancel_zeros=self.cancel_zeros, tau=self.tau,
+                                    observer=self.observer)
+        self._set_timing(self.design)
+        self.info = {"design": self.design.summary()}
+        self.prepared = True

@@ -1,0 +1,107 @@
+"""Self-tuning gain-scheduling control (Sections 4.4.2, 6.2).
+
+The one-shot procedure is repeated in each of the five speed bands 1200-1400,
+1400-1600, ..., 2000-2200 rpm (step tests at the band centre), one controller is
+designed per band, and during the cycle the controller parameters -- R, S, T, the
+Smith-predictor model and the feedforward compensator -- are interpolated linearly in
+the *measured* speed between the band centres ("a straight line-interpolation was
+applied", Section 6.2) and changed bumplessly (signal histories kept, see
+:class:`~tuken.strategies.base.RSTLaw`).
+
+Choices the dissertation leaves open (its gain-scheduling program is not listed):
+
+* one control period for the whole run: chosen from the *median* of the five
+  throttle delays with the ONESHOT table; each band's Smith delay is its own delay
+  rounded to that period, and the delay of the nearest band is used (an integer
+  cannot be interpolated);
+* bands whose models differ in order are interpolated by writing the lower-order
+  polynomials with the same degree (multiplying by a power of z, which leaves the law
+  unchanged);
+* below the first and above the last band centre the end bands' parameters are used.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Action, ONESHOT_LIMITS, RSTLaw, Sample, Strategy, Timing, control_timing, interp_poly_sets
+from .oneshot import OneShotDesign, identify_cell
+
+__all__ = ["GainScheduling", "BANDS_RPM"]
+
+BANDS_RPM = ((1200.0, 1400.0), (1400.0, 1600.0), (1600.0, 1800.0), (1800.0, 2000.0), (2000.0, 2200.0))
+
+
+class GainScheduling(Strategy):
+    """Gain-scheduled self-tuning control over five speed bands.
+
+    Parameters: ``bands`` (rpm pairs), ``tau``, ``cancel_zeros``, ``models``, ``method``,
+    ``antiwindup`` as for :class:`~tuken.strategies.OneShot`; ``interpolate``: linear
+    interpolation (True, Section 6.2) or switching to the band the speed is in (False,
+    the "abrupt parameter changes" the text avoided).
+    """
+
+    name = "gain-scheduling"
+    limits = ONESHOT_LIMITS
+
+    def __init__(self, bands=BANDS_RPM, tau: float = 0.25, cancel_zeros: bool = False,
+                 models=(1, 2, 3, 4, 5, 6), method: str = "pmf", antiwindup: bool = True,
+                 interpolate: bool = True, ident_options: dict | None = None):
+        super().__init__()
+        self.ident_options = dict(ident_options or {})
+        bands = tuple((float(a), float(b)) for a, b in bands)
+        if not bands or any(b <= a for a, b in bands):
+            raise ValueError("bands must be (low, high) rpm pairs with high > low")
+        self.bands = bands
+        self.centres = np.array([(a + b) / 2 for a, b in bands])
+        self.tau, self.cancel_zeros = float(tau), bool(cancel_zeros)
+        self.models, self.method, self.antiwindup = tuple(models), method, bool(antiwindup)
+        self.interpolate = bool(interpolate)
+        self.designs: list[OneShotDesign] = []
+
+    def prepare(self, cell, rng=None) -> None:
+        ident = []
+        for c in self.centres:
+            gp, gd, _ = identify_cell(cell, speed_rpm=float(c), models=self.models, method=self.method,
+                                      **self.ident_options)
+            ident.append((gp, gd))
+        kps = [int(round(gp.delay_s / 0.02)) for gp, _ in ident]
+        fs, kdel = control_timing(int(np.median(kps)))
+        h = 1.0 / fs
+        self.designs = [OneShotDesign(gp, gd, cancel_zeros=self.cancel_zeros, tau=self.tau, h=h,
+                                      kdel=int(round(gp.delay_s / h)))
+                        for gp, gd in ident]
+        self.kdel = kdel
+        self.timing = Timing(periods_per_second=fs, reads_per_period=1,
+                             speed_output_period=min(kdel, fs - 1), delay_periods=kdel)
+        self._sets = [(d.R, d.S, d.T, d.b, d.a, d.ff_num, d.ff_den) for d in self.designs]
+        self.info = {"bands_rpm": [list(b) for b in self.bands],
+                     "designs": [d.summary() for d in self.designs]}
+        self.prepared = True
+
+    def _params_at(self, speed):
+        if self.interpolate:
+            return interp_poly_sets(self._sets, self.centres, speed)
+        i = int(np.argmin(np.abs(self.centres - speed)))
+        return self._sets[i]
+
+    def _delay_at(self, speed):
+        i = int(np.argmin(np.abs(self.centres - speed)))
+        return self.designs[i].kdel
+
+    def begin(self, torque0: float, speed0: float) -> None:
+        R, S, T, b, a, fn, fd = self._params_at(speed0)
+        self.law = RSTLaw(R, S, T, b, a, self._delay_at(speed0), fn, fd, offset=torque0,
+                          antiwindup=self.antiwindup)
+        self._last_speed = None
+
+    def control(self, sample: Sample, r: float, de: float, u_prev: float) -> Action:
+        sp = sample.speed_rpm
+        if self._last_speed is None or abs(sp - self._last_speed) > 0.5:
+            R, S, T, b, a, fn, fd = self._params_at(sp)
+            self.law.set_coefficients(R, S, T, b, a, self._delay_at(sp), fn, fd)
+            self._last_speed = sp
+        lo, hi = self.limits.step_bounds(sample.position_v)
+        u, uu, yhat, em = self.law.step(r, sample.torque_ftlb, de, (u_prev + lo, u_prev + hi))
+        params = {"y_hat": yhat, "e_m": em, "S0": self.law.s[0], "T0": self.law.t[0],
+                  "R1": self.law.r[0]}
+        return Action(u=u, u_unlimited=uu, params=params)
