@@ -20,6 +20,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def main(args) -> int:
+    from .. import reference
     from ..cycle import JOHN_DEERE_4276T, denormalize, load_schedule
 
     schedule = load_schedule(args.schedule)
@@ -50,8 +51,9 @@ def main(args) -> int:
         print(f"engine: {out['engine']}")
         print(f"  speed             {c['speed_rpm_range'][0]:.1f} .. {c['speed_rpm_range'][1]:.1f} rpm")
         print(f"  torque            {c['torque_ftlb_range'][0]:.1f} .. {c['torque_ftlb_range'][1]:.1f} ft-lb")
+        printed = reference.claim("reference_work_bhp_hr")
         print(f"  reference work    {c['reference_work_bhp_hr']:.3f} bhp-hr "
-              f"(dissertation, Section 5.1: 5.46 bhp-hr)")
+              f"(printed in Section 5.1: {printed:g} bhp-hr)")
     if args.plot:
         import matplotlib
         matplotlib.use("Agg")
