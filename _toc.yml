@@ -3,4 +3,9 @@ root: book/intro
 parts:
   - caption: The dissertation, re-run
     chapters:
+      - file: book/ch1_2_introduction
+      - file: notebooks/ch4_parameter_estimation
       - file: notebooks/ch5_1_epa_cycle
+  - caption: Appendices
+    chapters:
+      - file: notebooks/appendix_a_regressions

@@ -84,3 +84,18 @@ def test_miso_estimator_streaming():
         listing.update(a, b, c)
     err = np.abs(listing.theta - EQ_4_35_THETA) / EQ_4_35_THETA
     assert 0.01 < err.max() < 0.1
+
+
+def test_monte_carlo_srivc_without_pmf_column():
+    from tuken.ident import monte_carlo
+    only = monte_carlo([10.0], n_samples=300, seeds=range(2), methods=("srivc",))
+    both = monte_carlo([10.0], n_samples=300, seeds=range(2), methods=("pmf", "srivc"))
+    assert np.allclose(only.mean["srivc"], both.mean["srivc"])
+
+
+def test_sampled_step_response_step_on_a_sample():
+    from tuken.ident import sampled_step_response
+    t = np.arange(0, 3, 0.02)
+    y = sampled_step_response([1.0], [1.0, 1.0], t, step_time=1.4)   # 1.4/0.02 is 69.999...
+    assert y[t < 1.4 - 1e-9].max() == 0.0
+    assert y[-1] == pytest.approx(1 - np.exp(-(t[-1] - 1.4)), rel=1e-9)

@@ -363,7 +363,7 @@ def sampled_step_response(num, den, t, step_time: float = 0.0, amplitude: float 
     shift = step_time - t[0]
     # choose the reference sample i0 at or before the step
     i0 = int(np.floor(shift / h + 1e-9))
-    off = shift - i0 * h
+    off = max(shift - i0 * h, 0.0)  # round-off can give -2e-16 when the step sits on a sample
     if i0 < 0:
         # step before the first sample: shift the grid back
         pre = -i0

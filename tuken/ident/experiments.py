@@ -120,8 +120,6 @@ def _run(nsr_percent, n_samples, seed, tau, noise_definition, els_p0, methods, i
             den, num = np.r_[1.0, th[:2]], th[2:]
             if hold == "foh":
                 pmf_cont = (den, num)
-            if m == "srivc":
-                continue
         if m in ("pmf-zoh", "pmf"):
             (a1, a2, b1, b2), _ = _discrete(num, den)
         elif m == "els":

@@ -12,7 +12,7 @@ import importlib
 from ..scorecard import ComparisonTable
 
 #: modules that contribute comparison groups; each exposes ``TABLES``: name -> function
-MODULES = ("tuken.reproduce.sec5_1",)
+MODULES = ("tuken.reproduce.ch4", "tuken.reproduce.sec5_1")
 
 
 def all_tables(modules=MODULES) -> dict[str, ComparisonTable]:

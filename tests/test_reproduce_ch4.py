@@ -1,0 +1,238 @@
+"""Scorecard of Chapter 4: every Comparison of tuken.reproduce.ch4 has the status recorded here.
+
+If a change in ``tuken.ident`` (filters, estimators, the Monte Carlo set-up) moves a reproduced
+number across its tolerance, the corresponding assertion fails.  Statuses follow
+``notes/findings_ident.md`` (2, 3, 5, 10-12) and the rules in ``tuken/reproduce/ch4.py``.
+"""
+import numpy as np
+import pytest
+
+from tuken.reproduce import ch4
+from tuken.scorecard import ComparisonTable
+
+R, P, N = "reproduced", "partly", "not reproduced"
+
+EXPECTED = {
+    'ch4-filter-constants': {
+        'bf1 (1/(s+1)^1, line 2689)': R,
+        'af1 (1/(s+1)^1, line 2690)': R,
+        'bs1 (1/(s+1)^2, line 2691)': R,
+        'bs2 (1/(s+1)^2, line 2692)': R,
+        'as1 (1/(s+1)^2, line 2693)': R,
+        'as2 (1/(s+1)^2, line 2694)': R,
+        'bt1 (1/(s+1)^3, line 2695)': R,
+        'bt2 (1/(s+1)^3, line 2696)': R,
+        'bt3 (1/(s+1)^3, line 2697)': R,
+        'at1 (1/(s+1)^3, line 2698)': R,
+        'at2 (1/(s+1)^3, line 2699)': R,
+        'at3 (1/(s+1)^3, line 2700)': R,
+        'bfo1 (1/(s+1)^4, line 2701)': R,
+        'bfo2 (1/(s+1)^4, line 2702)': R,
+        'bfo3 (1/(s+1)^4, line 2703)': R,
+        'bfo4 (1/(s+1)^4, line 2704)': R,
+        'afo1 (1/(s+1)^4, line 2710)': R,
+        'afo2 (1/(s+1)^4, line 2711)': R,
+        'afo3 (1/(s+1)^4, line 2712)': R,
+        'afo4 (1/(s+1)^4, line 2713)': R,
+    },
+    'eq4.20-from-eq4.19': {
+        'B(z): coefficient of z (x1e-4)': R,
+        'B(z): coefficient of z^0 (x1e-4)': R,
+        'A(z): coefficient of z': R,
+        'A(z): coefficient of z^0': R,
+    },
+    'table4.2-monte-carlo': {
+        'CMI NSR 0% a_1': R,
+        'CMI NSR 0% a_2': R,
+        'CMI NSR 0% b_1': P,
+        'CMI NSR 0% b_2': P,
+        'CMI NSR 0% SSE': R,
+        'CMI NSR 5% a_1': R,
+        'CMI NSR 5% a_2': R,
+        'CMI NSR 5% b_1': R,
+        'CMI NSR 5% b_2': R,
+        'CMI NSR 5% SSE': R,
+        'CMI NSR 15% a_1': P,
+        'CMI NSR 15% a_2': P,
+        'CMI NSR 15% b_1': R,
+        'CMI NSR 15% b_2': R,
+        'CMI NSR 15% SSE': R,
+        'CMI NSR 30% a_1': P,
+        'CMI NSR 30% a_2': P,
+        'CMI NSR 30% b_1': P,
+        'CMI NSR 30% b_2': P,
+        'CMI NSR 30% SSE': R,
+        'CMI NSR 50% a_1': P,
+        'CMI NSR 50% a_2': P,
+        'CMI NSR 50% b_1': R,
+        'CMI NSR 50% b_2': R,
+        'CMI NSR 50% SSE': R,
+        'CMI NSR 80% a_1': R,
+        'CMI NSR 80% a_2': R,
+        'CMI NSR 80% b_1': R,
+        'CMI NSR 80% b_2': R,
+        'CMI NSR 80% SSE': R,
+        'DMI NSR 0% a_1': R,
+        'DMI NSR 0% a_2': R,
+        'DMI NSR 0% b_1': R,
+        'DMI NSR 0% b_2': R,
+        'DMI NSR 0% SSE': R,
+        'DMI NSR 5% a_1': R,
+        'DMI NSR 5% a_2': R,
+        'DMI NSR 5% b_1': R,
+        'DMI NSR 5% b_2': R,
+        'DMI NSR 5% SSE': R,
+        'DMI NSR 15% a_1': R,
+        'DMI NSR 15% a_2': R,
+        'DMI NSR 15% b_1': R,
+        'DMI NSR 15% b_2': R,
+        'DMI NSR 15% SSE': R,
+        'DMI NSR 30% a_1': R,
+        'DMI NSR 30% a_2': R,
+        'DMI NSR 30% b_1': R,
+        'DMI NSR 30% b_2': R,
+        'DMI NSR 30% SSE': R,
+        'DMI NSR 50% a_1': R,
+        'DMI NSR 50% a_2': R,
+        'DMI NSR 50% b_1': R,
+        'DMI NSR 50% b_2': R,
+        'DMI NSR 50% SSE': R,
+        'DMI NSR 80% a_1': R,
+        'DMI NSR 80% a_2': R,
+        'DMI NSR 80% b_1': R,
+        'DMI NSR 80% b_2': R,
+        'DMI NSR 80% SSE': R,
+    },
+    'table4.3-monte-carlo': {
+        'NSR 0% a_1': R,
+        'NSR 0% a_2': R,
+        'NSR 0% b_1': P,
+        'NSR 0% b_2': P,
+        'NSR 0% SSE': R,
+        'NSR 10% tau 0.2 s a_1': P,
+        'NSR 10% tau 0.2 s a_2': P,
+        'NSR 10% tau 0.2 s b_1': P,
+        'NSR 10% tau 0.2 s b_2': P,
+        'NSR 10% tau 0.2 s SSE': R,
+        'NSR 30% tau 0.2 s a_1': P,
+        'NSR 30% tau 0.2 s a_2': P,
+        'NSR 30% tau 0.2 s b_1': P,
+        'NSR 30% tau 0.2 s b_2': P,
+        'NSR 30% tau 0.2 s SSE': R,
+        'NSR 50% tau 0.2 s a_1': P,
+        'NSR 50% tau 0.2 s a_2': P,
+        'NSR 50% tau 0.2 s b_1': P,
+        'NSR 50% tau 0.2 s b_2': P,
+        'NSR 50% tau 0.2 s SSE': R,
+        'NSR 10% tau 1.0 s a_1': P,
+        'NSR 10% tau 1.0 s a_2': P,
+        'NSR 10% tau 1.0 s b_1': P,
+        'NSR 10% tau 1.0 s b_2': P,
+        'NSR 10% tau 1.0 s SSE': R,
+        'NSR 30% tau 1.0 s a_1': N,
+        'NSR 30% tau 1.0 s a_2': N,
+        'NSR 30% tau 1.0 s b_1': P,
+        'NSR 30% tau 1.0 s b_2': P,
+        'NSR 30% tau 1.0 s SSE': R,
+        'NSR 50% tau 1.0 s a_1': P,
+        'NSR 50% tau 1.0 s a_2': P,
+        'NSR 50% tau 1.0 s b_1': P,
+        'NSR 50% tau 1.0 s b_2': P,
+        'NSR 50% tau 1.0 s SSE': R,
+        'NSR 10% tau 5.0 s a_1': N,
+        'NSR 10% tau 5.0 s a_2': N,
+        'NSR 10% tau 5.0 s b_1': P,
+        'NSR 10% tau 5.0 s b_2': P,
+        'NSR 10% tau 5.0 s SSE': R,
+        'NSR 30% tau 5.0 s a_1': N,
+        'NSR 30% tau 5.0 s a_2': N,
+        'NSR 30% tau 5.0 s b_1': P,
+        'NSR 30% tau 5.0 s b_2': P,
+        'NSR 30% tau 5.0 s SSE': R,
+        'NSR 50% tau 5.0 s a_1': N,
+        'NSR 50% tau 5.0 s a_2': N,
+        'NSR 50% tau 5.0 s b_1': P,
+        'NSR 50% tau 5.0 s b_2': P,
+        'NSR 50% tau 5.0 s SSE': R,
+    },
+    'eq4.35': {
+        'A(z) at 0.2 s: coefficient of z (listing a1)': R,
+        'A(z) at 0.2 s: coefficient of z^0 (listing a2)': R,
+        'throttle part B(z): b1 (listing b1)': N,
+        'throttle part B(z): b2 (listing b2)': N,
+        'speed part: cb1 numerator': R,
+        'speed part: cb2 numerator': R,
+        'a1, MISO PMF + U-D RLS, FOH output': R,
+        'a2, MISO PMF + U-D RLS, FOH output': R,
+        'b1 (throttle), MISO PMF + U-D RLS, FOH output': R,
+        'c1 (speed), MISO PMF + U-D RLS, FOH output': R,
+        'a1, MISO PMF + U-D RLS, ZOH output': P,
+        'a2, MISO PMF + U-D RLS, ZOH output': P,
+        'b1 (throttle), MISO PMF + U-D RLS, ZOH output': P,
+        'c1 (speed), MISO PMF + U-D RLS, ZOH output': P,
+    },
+    'table6.1-model1': {
+        'model 1 delay T_f (from case 5, pmf-1991)': R,
+        'model 1 a_1 (from case 5, pmf-1991)': R,
+        'model 1 b_1 (from case 5, pmf-1991)': R,
+        'model 1 SSE (from case 5, pmf-1991)': R,
+    },
+}
+
+
+@pytest.fixture(scope="module")
+def tables():
+    return {name: fn() for name, fn in ch4.TABLES.items()}
+
+
+def test_every_group_is_registered(tables):
+    assert set(tables) == set(EXPECTED)
+    for t in tables.values():
+        assert isinstance(t, ComparisonTable) and len(t) > 0
+
+
+@pytest.mark.parametrize("name", list(EXPECTED))
+def test_statuses(tables, name):
+    got = {r.item: r.status for r in tables[name]}
+    assert set(got) == set(EXPECTED[name])
+    wrong = {k: (got[k], v) for k, v in EXPECTED[name].items() if got[k] != v}
+    assert not wrong, wrong
+
+
+def test_filter_constants_to_1e_6(tables):
+    for r in tables["ch4-filter-constants"]:
+        assert abs(r.relative_deviation) < 1e-6, r.item
+
+
+def test_table_4_2_shape_of_the_claims(tables):
+    rows = {r.item: r for r in tables["table4.2-monte-carlo"]}
+    # noise-free PMF row equals Eq 4.20 (FOH output filters), ELS collapses at 5 % NSR
+    assert rows["CMI NSR 0% a_1"].computed == pytest.approx(1.9404, abs=1e-4)
+    assert rows["DMI NSR 5% a_1"].computed < 0.6
+    # PMF b1 falls with the noise level (not "immune"): 80 % is below 75 % of the truth
+    assert rows["CMI NSR 80% b_1"].computed < 0.75 * 0.6861
+
+
+def test_pmf_bias_grows_with_record_length_srivc_does_not():
+    from tuken.ident import monte_carlo
+    short = monte_carlo([30], 500, (0, 1), methods=("pmf", "srivc"))
+    long_ = monte_carlo([30], 2000, (0, 1), methods=("pmf", "srivc"))
+    assert long_.mean["pmf"][0, 2] < 0.6 * short.mean["pmf"][0, 2]
+    assert abs(long_.mean["srivc"][0, 2] / 0.6861e-3 - 1) < 0.15
+
+
+def test_side_by_side_tables_render():
+    s2 = ch4.side_by_side_4_2()
+    s3 = ch4.side_by_side_4_3()
+    assert len(s2.printed) == 12 and set(s2.computed) == {"pmf-zoh", "pmf", "els", "srivc"}
+    assert len(s3.printed) == 9 and "<table" in s3._repr_html_()
+    assert "printed" in s2.to_text()
+
+
+def test_fig_4_9_record_and_reidentification():
+    rec = ch4.fig_4_9_record()
+    assert rec.torque.shape == rec.t.shape and np.all(rec.torque == rec.torque_clean)
+    th = ch4.reidentify_eq_4_35(rec)
+    np.testing.assert_allclose(th, [3.76, 4.34, 5.55, 4.15], rtol=1e-3)
+    with pytest.raises(ValueError, match="noise_std"):
+        ch4.fig_4_9_record(noise_std=-1)

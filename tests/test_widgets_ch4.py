@@ -1,0 +1,89 @@
+"""Chapter 4 noise widget and figure helpers: set the controls, check the outputs change as they should."""
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+import ipywidgets  # noqa: E402
+
+from tuken.plots import ch4 as figs  # noqa: E402
+from tuken.widgets.ch4 import NoiseView, explore_noise, noise_widget  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    plt.close("all")
+
+
+@pytest.fixture(scope="module")
+def widget():
+    return noise_widget(nsr_percent=0.0, n_samples=500, n_seeds=2)
+
+
+def controls(w):
+    return {c.description: c for c in w.children if hasattr(c, "value") and c.description}
+
+
+def test_widget_has_three_controls_and_a_result(widget):
+    assert isinstance(widget, ipywidgets.interactive)
+    assert set(controls(widget)) == {"NSR [%]", "record length N", "seeds"}
+    assert isinstance(widget.result, NoiseView)
+    assert not widget.auto_display
+
+
+def test_noise_free_all_methods_recover_eq_4_20(widget):
+    v = widget.result
+    assert v.nsr_percent == 0.0
+    for m in ("pmf", "srivc", "els"):
+        assert v.mean[m][0] == pytest.approx(1.9404, abs=2e-3), m
+        assert v.mean[m][2] == pytest.approx(0.6861e-3, rel=2e-3), m
+        np.testing.assert_allclose(v.step[m], v.step_true, atol=2e-3)
+
+
+def test_noise_collapses_els_and_longer_records_bias_pmf(widget):
+    c = controls(widget)
+    c["NSR [%]"].value = 30.0
+    v500 = widget.result
+    assert v500.nsr_percent == 30.0 and len(v500.seeds) == 2
+    assert v500.mean["els"][0] < 0.7                       # ELS a1 far from 1.94
+    c["record length N"].value = 2000
+    v2000 = widget.result
+    assert v2000.n_samples == 2000
+    assert v2000.mean["pmf"][2] < 0.6 * v500.mean["pmf"][2]  # PMF b1 bias grows with N
+    assert abs(v2000.mean["srivc"][2] / 0.6861e-3 - 1) < 0.2  # SRIVC stays near the truth
+    c["seeds"].value = 3
+    assert len(widget.result.seeds) == 3
+
+
+def test_bad_input_is_rejected():
+    with pytest.raises(ValueError, match="nsr_percent"):
+        explore_noise(-5, draw=False)
+    with pytest.raises(ValueError, match="n_samples"):
+        explore_noise(10, n_samples=10, draw=False)
+
+
+def test_table_4_1_identities_hold_to_round_off():
+    err = figs.table_identities(n_samples=200)
+    assert len(err) == 15
+    assert max(err.values()) < 1e-9
+
+
+def test_schematics_draw():
+    for fig in (figs.poisson_chain(), figs.noise_diagram("4.2"), figs.noise_diagram("4.3"), figs.noise_diagram("4.5"),
+                figs.miso_diagram("4.6"), figs.miso_diagram("4.7"), figs.model_structures()):
+        assert fig.axes and fig.axes[0].texts
+    with pytest.raises(ValueError):
+        figs.noise_diagram("4.9")
+    with pytest.raises(ValueError):
+        figs.poisson_chain(0)
+
+
+def test_fig_4_4_and_family():
+    fig = figs.pmf_signals(n_samples=200)
+    assert len(fig.axes) == 4
+    fam = figs.noise_family(nsr_levels=(0, 30), lengths=(300,), seeds=(0,), methods=("pmf", "srivc"))
+    mu0 = fam.curves[("pmf", 300)][0]
+    assert mu0[0] == pytest.approx(0.6861e-3, rel=2e-3) and mu0[1] < mu0[0]
+    assert figs.plot_family(fam, 0.6861e-3).axes

@@ -1,0 +1,1 @@
+"""Figure helpers for the book notebooks (matplotlib; functions return Figures)."""

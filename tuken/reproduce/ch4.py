@@ -1,0 +1,477 @@
+"""Chapter 4 (parameter estimation): the printed numbers, printed beside recomputed.
+
+Every *computed* value comes from :mod:`tuken.ident` run on the dissertation's stated
+inputs; every *printed* value comes from :mod:`tuken.reference` (or, for the Poisson
+filter constants, from :data:`LISTING_FILTER_CONSTANTS`, typed from the Fortran listing).
+One :class:`~tuken.scorecard.Comparison` per printed number.
+
+Groups (:data:`TABLES`):
+
+``ch4-filter-constants``
+    the ZOH discretisation of 1/(s+1)^(k+1), k = 0..3, at h = 0.02 s against the constants
+    typed into ``tmodel4``-``tmodel6`` (``bf1 .. afo4``); tolerance 1e-6 relative (issue 3).
+``eq4.20-from-eq4.19``
+    exact ZOH sampling of Eq 4.19 at 50 Hz against Eq 4.20; tolerance half a unit of the
+    printed last digit.
+``table4.2-monte-carlo`` / ``table4.3-monte-carlo``
+    seeded Monte Carlo of the Section 4.3.3 experiment (:func:`tuken.ident.monte_carlo`),
+    :data:`MC_SEEDS` seeds, :data:`MC_SAMPLES` samples (the text gives no record length;
+    500 is the length of the listing's identification records), NSR = noise variance /
+    input variance (the text's definition, line 425).  The printed value is *one* run of
+    an unknown seed, so the tolerance is twice the spread (standard deviation over seeds)
+    of a single run plus half a unit of the printed digit: "reproduced" means the printed
+    number is a plausible draw of the same experiment.  CMI is compared with ``"pmf"``
+    (PMF least squares, lam = 1, first-order-hold output filters: the only PMF variant that
+    gives the printed noise-free row, which equals Eq 4.20), DMI with ``"els"``
+    (Eqs 4.21-4.24, P(0) = 1e10 as the listing's ``rud``).  SRIVC and the listing-style ZOH PMF are shown beside
+    them by :func:`side_by_side_4_2` / :func:`side_by_side_4_3` (not printed, so not scored).
+``eq4.35``
+    (i) Eq 4.35's common denominator sampled (ZOH) at the 5 Hz control rate against the
+    plant hard-coded in PROGRAM ENGINE's design (a1, a2 agree; b1, b2 are 1.6 % above the
+    sampled 5.55 part: ``notes/findings_printed.md`` A2), and the 4.15 part against the
+    listing's ``cb1``/``cb2`` numerators; (ii) a round trip: the streaming MISO estimator
+    (:class:`tuken.ident.MISOEstimator`) re-identifies Eq 4.35 from a noise-free record
+    *generated from Eq 4.35* with Fig 4.9-style steps (:func:`fig_4_9_record`); the 1991
+    record does not exist, so this checks the estimator, not the printed numbers.
+``table6.1-model1``
+    the printed selected case-5 model of Table 6.1 (delay 0.38 s, 100-unit step, no noise)
+    re-identified with model 1 by ``identify_step(method="pmf-1991")``; tolerance half a
+    unit of the printed digit plus the spread that rounding of the case-5 coefficients
+    (+-0.005, :data:`ROUNDING_SAMPLES` uniform samples, ``seed=0``) causes.
+
+Findings used: ``notes/findings_ident.md`` items 2, 3, 5, 10-12; ``notes/findings_printed.md``
+A2.  The full Monte Carlo (more seeds, longer records) is one call:
+``tuken.ident.monte_carlo(levels, n_samples=2000, seeds=range(50))``.
+"""
+from __future__ import annotations
+
+import html
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import scipy.signal
+
+from .. import reference
+from ..ident import (MISOEstimator, identify_step, monte_carlo, poisson_filter_coefficients, step_record, zoh)
+from ..scorecard import Comparison, ComparisonTable
+
+__all__ = ["TABLES", "LISTING_FILTER_CONSTANTS", "MC_SEEDS", "MC_SAMPLES", "ROUNDING_SAMPLES",
+           "TABLE_4_2_LEVELS", "ELS_P0", "TABLE_4_3_LEVELS", "filter_constants_table", "eq_4_20_table",
+           "table_4_2_table", "table_4_3_table", "eq_4_35_table", "table_6_1_model1_table",
+           "table_4_2_monte_carlo", "table_4_3_monte_carlo", "side_by_side_4_2", "side_by_side_4_3",
+           "SideBySide", "fig_4_9_record", "Fig49Record", "reidentify_eq_4_35", "case5_model"]
+
+#: Poisson filter constants typed in the Fortran listing (``tmodel4``-``tmodel6``, seed text
+#: lines 2689-2713; the same values appear in every ``tmodel*`` and PROGRAM ENGINE).
+#: Reference data, name -> (value, line).
+LISTING_FILTER_CONSTANTS = {
+    "bf1": (0.0198013267, 2689), "af1": (-.980198673306755, 2690),
+    "bs1": (0.197353227109592e-3, 2691), "bs2": (0.19473931170301e-3, 2692),
+    "as1": (-1.960397346613511, 2693), "as2": (0.9607894391522323, 2694),
+    "bt1": (0.131349244814061e-5, 2695), "bt2": (0.517578714848144e-5, 2696),
+    "bt3": (0.127467285840344e-5, 2697),
+    "at1": (-2.940596019920266, 2698), "at2": (2.88236831745697, 2699), "at3": (-0.941764533584249, 2700),
+    "bfo1": (0.065608839472375e-7, 2701), "bfo2": (0.710248151403192e-7, 2702),
+    "bfo3": (0.698974599311342e-7, 2703), "bfo4": (0.062533999506398e-7, 2704),
+    "afo1": (-3.920794693227021, 2710), "afo2": (5.764736634913939, 2711),
+    "afo3": (-3.767058134336995, 2712), "afo4": (0.923116346386636, 2713),
+}
+
+MC_SEEDS = tuple(range(5))
+#: P(0) of the ELS: the listing's ``rud`` starts every estimator at 1e10 I; with 1e3 (the
+#: ``tuken.ident`` default) ELS has not converged on the noise-free record in 500 samples
+#: (a1 = 1.35 instead of the exact 1.9404 the printed DMI 0 % row shows).
+ELS_P0 = 1e10
+MC_SAMPLES = 500
+ROUNDING_SAMPLES = 8
+TABLE_4_2_LEVELS = (0, 5, 15, 30, 50, 80)
+TABLE_4_3_LEVELS = ((10, 0.2), (30, 0.2), (50, 0.2), (10, 1.0), (30, 1.0), (50, 1.0),
+                    (10, 5.0), (30, 5.0), (50, 5.0))
+_COLS = ("a_1", "a_2", "b_1", "b_2", "SSE")
+_SCALE = np.array([1.0, 1.0, 1e3, 1e3, 1.0])   # b in units of 1e-3, as printed
+
+
+def _half(v) -> float:
+    try:
+        return reference.half_unit(v)
+    except TypeError:
+        return 0.0
+
+
+# ------------------------------------------------------------------ filter constants
+def _bank_constants() -> dict:
+    bank = poisson_filter_coefficients(h=0.02, lam=1.0, order=3, hold="zoh")
+    names = (("bf1",), ("bs1", "bs2"), ("bt1", "bt2", "bt3"), ("bfo1", "bfo2", "bfo3", "bfo4"))
+    anames = (("af1",), ("as1", "as2"), ("at1", "at2", "at3"), ("afo1", "afo2", "afo3", "afo4"))
+    out = {}
+    for k in range(4):
+        for i, n in enumerate(names[k]):
+            out[n] = float(bank.num[k][i + 1])
+        for i, n in enumerate(anames[k]):
+            out[n] = float(bank.den[k][i + 1])
+    return out
+
+
+def filter_constants_table() -> ComparisonTable:
+    """Eqs 4.6-4.8 / Fig 4.1: ZOH Poisson filters (h = 0.02 s, lam = 1) vs the listing's constants."""
+    ours = _bank_constants()
+    rows = []
+    for name, (val, line) in LISTING_FILTER_CONSTANTS.items():
+        k = {"f": 0, "s": 1, "t": 2, "o": 3}[name[-2] if name[-2] in "fsto" else name[1]]
+        rows.append(Comparison("Listing (tmodel4-6)", f"{name} (1/(s+1)^{k + 1}, line {line})", val, ours[name],
+                               1e-6, relative=True,
+                               reason="exact ZOH of 1/(s+1)^(k+1) at h = 0.02 s (sampled step response)"))
+    return ComparisonTable("Poisson filter constants: computed vs typed in the listing", tuple(rows),
+                           note="Tolerance 1e-6 relative (issue 3). numerator z^0 terms are 0 (ZOH).")
+
+
+# -------------------------------------------------------------------------- Eq 4.20
+def eq_4_20_table() -> ComparisonTable:
+    """Eq 4.20 from Eq 4.19 by exact zero-order-hold sampling at 50 Hz."""
+    e19 = reference.equation("4.19")
+    e20 = reference.equation("4.20")
+    nz, dz, _ = zoh(np.array(e19["num"], float) * float(e19["scale"]), np.array(e19["den"], float), 0.02)
+    nz = nz[-2:] / float(e20["scale"])
+    rows = [
+        Comparison("Eq 4.20", "B(z): coefficient of z (x1e-4)", e20["num"][0], float(nz[0]), _half(e20["num"][0]),
+                   reason="ZOH of Eq 4.19 at T = 0.02 s"),
+        Comparison("Eq 4.20", "B(z): coefficient of z^0 (x1e-4)", e20["num"][1], float(nz[1]), _half(e20["num"][1]),
+                   reason="ZOH of Eq 4.19 at T = 0.02 s"),
+        Comparison("Eq 4.20", "A(z): coefficient of z", e20["den"][1], float(dz[1]), _half(e20["den"][1]),
+                   reason="ZOH of Eq 4.19 at T = 0.02 s"),
+        Comparison("Eq 4.20", "A(z): coefficient of z^0", e20["den"][2], float(dz[2]), _half(e20["den"][2]),
+                   reason="ZOH of Eq 4.19 at T = 0.02 s"),
+    ]
+    return ComparisonTable("Eq 4.20: Eq 4.19 sampled at 50 Hz", tuple(rows))
+
+
+# ---------------------------------------------------------------- Tables 4.2 / 4.3
+@lru_cache(maxsize=4)
+def table_4_2_monte_carlo(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS):
+    """:func:`tuken.ident.monte_carlo` at the Table 4.2 noise levels, all four methods."""
+    return monte_carlo(TABLE_4_2_LEVELS, n_samples, tuple(seeds), methods=("pmf-zoh", "pmf", "els", "srivc"),
+                       els_p0=ELS_P0)
+
+
+@lru_cache(maxsize=4)
+def table_4_3_monte_carlo(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS):
+    """:func:`tuken.ident.monte_carlo` at the Table 4.3 (NSR, tau) levels, PMF and SRIVC."""
+    return monte_carlo(TABLE_4_3_LEVELS, n_samples, tuple(seeds), methods=("pmf-zoh", "pmf", "srivc"))
+
+
+def _mc_rows(source, label, printed_row, mean, std, n_seeds, reason):
+    rows = []
+    for j, col in enumerate(_COLS):
+        p = printed_row[col]
+        mu, sd = float(mean[j] * _SCALE[j]), float(std[j] * _SCALE[j])
+        unit = "x1e-3" if col.startswith("b") else ""
+        rows.append(Comparison(source, f"{label} {col}", p, mu, 2.0 * sd + _half(p), unit=unit,
+                               reason=f"mean of {n_seeds} seeds, spread of one run {sd:.4g}; {reason}"))
+    return rows
+
+
+def table_4_2_table(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> ComparisonTable:
+    """Table 4.2: CMI (PMF) and DMI (ELS) at every printed NSR, seeded Monte Carlo."""
+    mc = table_4_2_monte_carlo(n_samples, tuple(seeds))
+    t = reference.load("4.2")
+    rows = []
+    for r in t.as_dicts():
+        i = TABLE_4_2_LEVELS.index(int(r["NSR"]))
+        method = "pmf" if r["method"] == "CMI" else "els"
+        why = ("PMF LS, lam = 1, FOH output filters, N = %d, NSR = var(e)/var(u)" % n_samples if method == "pmf"
+               else "recursive ELS (Eqs 4.21-4.24), P(0) = 1e10, N = %d, NSR = var(e)/var(u)" % n_samples)
+        rows += _mc_rows("Table 4.2", f"{r['method']} NSR {r['NSR']}%", r, mc.mean[method][i], mc.std[method][i],
+                         len(mc.seeds), why)
+    return ComparisonTable(f"Table 4.2: PMF vs ELS, seeded Monte Carlo (seeds {list(mc.seeds)}, N = {n_samples})",
+                           tuple(rows), note="tolerance = 2 x spread of one run + half a printed unit")
+
+
+def table_4_3_table(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> ComparisonTable:
+    """Table 4.3: PMF in coloured noise (white noise through 1/(tau s + 1), Fig 4.5)."""
+    mc3 = table_4_3_monte_carlo(n_samples, tuple(seeds))
+    mc2 = table_4_2_monte_carlo(n_samples, tuple(seeds))
+    t = reference.load("4.3")
+    rows = []
+    for r in t.as_dicts():
+        if r["tau"] is None:
+            mean, std = mc2.mean["pmf"][0], mc2.std["pmf"][0]
+            label = "NSR 0%"
+        else:
+            i = TABLE_4_3_LEVELS.index((int(r["NSR"]), float(r["tau"])))
+            mean, std = mc3.mean["pmf"][i], mc3.std["pmf"][i]
+            label = f"NSR {r['NSR']}% tau {r['tau']} s"
+        rows += _mc_rows("Table 4.3", label, r, mean, std, len(mc3.seeds),
+                         "PMF LS (FOH output), coloured noise scaled to var(u), N = %d" % n_samples)
+    return ComparisonTable(f"Table 4.3: PMF in coloured noise, seeded Monte Carlo (seeds {list(mc3.seeds)}, "
+                           f"N = {n_samples})", tuple(rows),
+                           note="tolerance = 2 x spread of one run + half a printed unit")
+
+
+@dataclass(frozen=True)
+class SideBySide:
+    """Printed rows beside the Monte-Carlo mean +- spread of several estimators.
+
+    ``printed``: list of (label, printed 5-tuple in table units); ``computed[method]``: list of
+    (mean 5-array, std 5-array) in table units (b in 1e-3), aligned with ``printed``."""
+
+    title: str
+    printed: tuple
+    computed: dict
+    note: str = ""
+
+    def to_text(self) -> str:
+        lines = [self.title]
+        for i, (label, p) in enumerate(self.printed):
+            lines.append(f"{label}")
+            lines.append("  printed        " + "  ".join(f"{c}={v:9.4f}" for c, v in zip(_COLS, p)))
+            for m, vals in self.computed.items():
+                mu, sd = vals[i]
+                lines.append(f"  {m:13s}  " + "  ".join(f"{c}={a:9.4f}±{b:.4f}" for c, a, b in zip(_COLS, mu, sd)))
+        return "\n".join(lines)
+
+    __str__ = to_text
+
+    def _repr_html_(self) -> str:
+        head = "<tr><th>level</th><th>estimator</th>" + "".join(
+            f"<th>{c}{' ×1e-3' if c.startswith('b') else ''}</th>" for c in _COLS) + "</tr>"
+        body = []
+        for i, (label, p) in enumerate(self.printed):
+            n = 1 + len(self.computed)
+            body.append(f"<tr><td rowspan='{n}'>{html.escape(label)}</td><td><b>printed</b></td>"
+                        + "".join(f"<td><b>{v:.4f}</b></td>" for v in p) + "</tr>")
+            for m, vals in self.computed.items():
+                mu, sd = vals[i]
+                body.append(f"<tr><td>{html.escape(m)}</td>" + "".join(
+                    f"<td>{a:.4f} ± {b:.4f}</td>" for a, b in zip(mu, sd)) + "</tr>")
+        note = f"<p><em>{html.escape(self.note)}</em></p>" if self.note else ""
+        return (f"<div><p><b>{html.escape(self.title)}</b></p><table class='table table-striped'>"
+                f"<thead>{head}</thead><tbody>{''.join(body)}</tbody></table>{note}</div>")
+
+
+def _pack(mc, i, m):
+    return (np.asarray(mc.mean[m][i]) * _SCALE, np.asarray(mc.std[m][i]) * _SCALE)
+
+
+def side_by_side_4_2(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> SideBySide:
+    """Table 4.2 printed beside pmf-zoh (the listing's filters), pmf, els and srivc."""
+    mc = table_4_2_monte_carlo(n_samples, tuple(seeds))
+    t = reference.load("4.2")
+    pr = {(r["method"], int(r["NSR"])): tuple(float(r[c]) for c in _COLS) for r in t.as_dicts()}
+    printed, comp = [], {m: [] for m in ("pmf-zoh", "pmf", "els", "srivc")}
+    for i, nsr in enumerate(TABLE_4_2_LEVELS):
+        for meth, cols in (("CMI", ("pmf-zoh", "pmf", "srivc")), ("DMI", ("els",))):
+            printed.append((f"{meth} NSR {nsr}%", pr[(meth, nsr)]))
+            for m in comp:
+                comp[m].append(_pack(mc, i, m))
+    return SideBySide(f"Table 4.2, printed vs mean ± spread over seeds {list(mc.seeds)} (N = {n_samples})",
+                      tuple(printed), {m: tuple(v) for m, v in comp.items()},
+                      note="Every estimator is shown on every printed row; CMI rows compare with the PMF "
+                           "estimators and SRIVC, DMI rows with ELS.")
+
+
+def side_by_side_4_3(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> SideBySide:
+    """Table 4.3 printed beside pmf-zoh, pmf and srivc."""
+    mc3 = table_4_3_monte_carlo(n_samples, tuple(seeds))
+    t = reference.load("4.3")
+    printed, comp = [], {m: [] for m in ("pmf-zoh", "pmf", "srivc")}
+    for r in t.as_dicts():
+        if r["tau"] is None:
+            continue
+        i = TABLE_4_3_LEVELS.index((int(r["NSR"]), float(r["tau"])))
+        printed.append((f"NSR {r['NSR']}% tau {r['tau']} s", tuple(float(r[c]) for c in _COLS)))
+        for m in comp:
+            comp[m].append(_pack(mc3, i, m))
+    return SideBySide(f"Table 4.3, printed vs mean ± spread over seeds {list(mc3.seeds)} (N = {n_samples})",
+                      tuple(printed), {m: tuple(v) for m, v in comp.items()})
+
+
+# -------------------------------------------------------------------------- Eq 4.35
+@dataclass(frozen=True)
+class Fig49Record:
+    """A synthetic Fig 4.9/4.10 record generated from Eq 4.35 (h = 0.02 s).
+
+    ``u``, ``s_ref``: the commanded step inputs (throttle units, speed-reference units);
+    ``u_delayed``, ``s_delayed``: the same delayed by 0.4 s (what the estimator is fed, as
+    in PROGRAM ENGINE); ``torque``: exact sampled response of Eq 4.35 plus white noise of
+    standard deviation ``noise_std`` (``seed``); ``torque_clean``: without noise."""
+
+    t: np.ndarray
+    u: np.ndarray
+    s_ref: np.ndarray
+    u_delayed: np.ndarray
+    s_delayed: np.ndarray
+    torque: np.ndarray
+    torque_clean: np.ndarray
+    noise_std: float
+    seed: int | None
+
+
+def _zoh_step(num, den, h, n, k_on, amp):
+    nz, dz, _ = zoh(num, den, h)
+    b = np.concatenate([np.zeros(dz.size - nz.size), nz])
+    u = np.zeros(n)
+    u[k_on:] = amp
+    return scipy.signal.lfilter(b, dz, u)
+
+
+def fig_4_9_record(noise_std: float = 0.0, seed: int | None = 0, duration_s: float = 30.0,
+                   throttle_step=(1.0, 50.0), speed_step=(12.0, 30.0), h: float = 0.02) -> Fig49Record:
+    """Step inputs to the throttle and the speed reference (Fig 4.9, whose image and data are
+    not available: the step times and sizes here are ours) and the load torque of Eq 4.35.
+
+    ``throttle_step``/``speed_step``: (time [s], size).  Steps fall on sample instants; the
+    0.4 s delay of Eq 4.35 is 20 samples."""
+    if noise_std < 0 or not np.isfinite(noise_std):
+        raise ValueError(f"noise_std must be >= 0, got {noise_std!r}")
+    rows = reference.load("eq4.35").as_dicts()
+    den = np.array(rows[0]["den"], float)
+    delay = float(rows[0]["delay_s"])
+    n = int(round(duration_s / h))
+    t = h * np.arange(n)
+    d = int(round(delay / h))
+    ku, ks = int(round(throttle_step[0] / h)), int(round(speed_step[0] / h))
+    if not (0 <= ku < n - d and 0 <= ks < n - d):
+        raise ValueError("step times must lie inside the record (minus the 0.4 s delay)")
+    u = np.where(np.arange(n) >= ku, throttle_step[1], 0.0)
+    s = np.where(np.arange(n) >= ks, speed_step[1], 0.0)
+    clean = (_zoh_step(np.array(rows[0]["num"], float), den, h, n, ku + d, throttle_step[1])
+             + _zoh_step(np.array(rows[1]["num"], float), den, h, n, ks + d, speed_step[1]))
+    noisy = clean + (np.random.default_rng(seed).normal(0.0, noise_std, n) if noise_std > 0 else 0.0)
+    ud = np.where(np.arange(n) >= ku + d, throttle_step[1], 0.0)
+    sd = np.where(np.arange(n) >= ks + d, speed_step[1], 0.0)
+    return Fig49Record(t, u, s, ud, sd, noisy, clean, float(noise_std), seed)
+
+
+def reidentify_eq_4_35(record: Fig49Record | None = None, output_hold: str = "foh", forgetting=1.0,
+                       return_history: bool = False):
+    """Run :class:`tuken.ident.MISOEstimator` (PMF lam = 1, U-D RLS, P(0) = 1e6) over a
+    Fig 4.9 record; returns theta = (a1, a2, b1, c1) (and the history, shape (N, 4))."""
+    rec = fig_4_9_record() if record is None else record
+    est = MISOEstimator(output_hold=output_hold, forgetting=forgetting)
+    hist = np.empty((rec.t.size, 4))
+    for j in range(rec.t.size):
+        hist[j] = est.update(rec.torque[j], rec.u_delayed[j], rec.s_delayed[j])
+    return (est.theta.copy(), hist) if return_history else est.theta.copy()
+
+
+def _sampled_35(bu, bs, den):
+    nz_u, dz, _ = zoh([bu], den, 0.2)
+    nz_s, _, _ = zoh([bs], den, 0.2)
+    return np.array([dz[1], dz[2], nz_u[-2], nz_u[-1], nz_s[-2], nz_s[-1]])
+
+
+@lru_cache(maxsize=1)
+def _eq_4_35_band():
+    """ZOH(0.2 s) of Eq 4.35 and the largest change when its printed coefficients move
+    within their rounding (+-0.005; 200 uniform samples, seed 0)."""
+    rows35 = reference.load("eq4.35").as_dicts()
+    den = np.array(rows35[0]["den"], float)
+    bu, bs = float(rows35[0]["num"][0]), float(rows35[1]["num"][0])
+    nominal = _sampled_35(bu, bs, den)
+    rng = np.random.default_rng(0)
+    dev = np.zeros(6)
+    for _ in range(200):
+        e = rng.uniform(-0.005, 0.005, 4)
+        v = _sampled_35(bu + e[0], bs + e[1], den + np.r_[0.0, e[2:]])
+        dev = np.maximum(dev, np.abs(v - nominal))
+    return nominal, dev
+
+
+def eq_4_35_table() -> ComparisonTable:
+    """Eq 4.35 against the listing's safe plant, and the MISO round trip.
+
+    Tolerance of the sampled coefficients: half a unit of the listing's digit plus the
+    change that rounding Eq 4.35's printed coefficients (+-0.005) can cause."""
+    rows35 = reference.load("eq4.35").as_dicts()
+    den = np.array(rows35[0]["den"], float)
+    (a1z, a2z, b1z, b2z, c1z, c2z), band = _eq_4_35_band()
+    dz = (1.0, a1z, a2z)
+    nz_u, nz_s = (b1z, b2z), (c1z, c2z)
+    c = reference.claim
+    order = ("listing.safe_a1", "listing.safe_a2", "listing.safe_b1", "listing.safe_b2",
+             "listing.safe_cb1_numerator", "listing.safe_cb2_numerator")
+
+    def tol(name):
+        return _half(c(name)) + float(band[order.index(name)])
+    out = [
+        Comparison("Eq 4.35 / ENGINE", "A(z) at 0.2 s: coefficient of z (listing a1)", c("listing.safe_a1"),
+                   float(dz[1]), tol("listing.safe_a1"), reason="ZOH of the Eq 4.35 denominator at 5 Hz"),
+        Comparison("Eq 4.35 / ENGINE", "A(z) at 0.2 s: coefficient of z^0 (listing a2)", c("listing.safe_a2"),
+                   float(dz[2]), tol("listing.safe_a2"), reason="ZOH of the Eq 4.35 denominator at 5 Hz"),
+        Comparison("Eq 4.35 / ENGINE", "throttle part B(z): b1 (listing b1)", c("listing.safe_b1"), float(nz_u[0]),
+                   tol("listing.safe_b1"), reason="listing's b1, b2 are 1.6 % above the sampled 5.55 part "
+                                                       "(gain ~5.64; findings_printed A2)"),
+        Comparison("Eq 4.35 / ENGINE", "throttle part B(z): b2 (listing b2)", c("listing.safe_b2"), float(nz_u[1]),
+                   tol("listing.safe_b2"), reason="as b1: the listing's safe plant has gain ~5.64"),
+        Comparison("Eq 4.35 / ENGINE", "speed part: cb1 numerator", c("listing.safe_cb1_numerator"),
+                   float(nz_s[0]), tol("listing.safe_cb1_numerator"),
+                   reason="ZOH of 4.15/(s^2+3.76s+4.34) at 5 Hz"),
+        Comparison("Eq 4.35 / ENGINE", "speed part: cb2 numerator", c("listing.safe_cb2_numerator"),
+                   float(nz_s[1]), tol("listing.safe_cb2_numerator"),
+                   reason="ZOH of 4.15/(s^2+3.76s+4.34) at 5 Hz"),
+    ]
+    printed = (den[1], den[2], rows35[0]["num"][0], rows35[1]["num"][0])
+    names = ("a1", "a2", "b1 (throttle)", "c1 (speed)")
+    for hold, rtol, why in (("foh", 0.01, "round trip, FOH torque filters: recovers the generating model"),
+                           ("zoh", 0.01, "round trip with the listing's ZOH torque filters: ~3-4 % bias "
+                                         "(findings_ident 3)")):
+        th = reidentify_eq_4_35(output_hold=hold)
+        for nm, p, v in zip(names, printed, th):
+            out.append(Comparison("Eq 4.35 (round trip)", f"{nm}, MISO PMF + U-D RLS, {hold.upper()} output",
+                                  p, float(v), rtol, relative=True,
+                                  reason=why + "; record generated from Eq 4.35 (the 1991 record does not exist)"))
+    return ComparisonTable("Eq 4.35: the MISO model, sampled and re-identified", tuple(out))
+
+
+# ---------------------------------------------------------------- Table 6.1, model 1
+def case5_model(row=None):
+    """(num, den, delay_s) of the selected case-5 model of Table 6.1 (printed values)."""
+    r = reference.load("6.1").row(case=5) if row is None else row
+    return (np.array([r["b_1"], r["b_2"]], float), np.array([1.0, r["a_1"], r["a_2"], r["a_3"]], float),
+            float(r["T_f"]))
+
+
+def _model1(num, den, delay):
+    y = step_record(num, den, delay, amplitude=100.0)
+    c = identify_step(y, 100.0, models=(1,), method="pmf-1991").candidate(1)
+    return np.array([c.delay_s, c.den[1], c.num[0], c.sse])
+
+
+@lru_cache(maxsize=1)
+def _model1_band():
+    num, den, delay = case5_model()
+    nominal = _model1(num, den, delay)
+    rng = np.random.default_rng(0)
+    samples = []
+    for _ in range(ROUNDING_SAMPLES):
+        dn = num + rng.uniform(-0.005, 0.005, num.size)
+        dd = den + np.r_[0.0, rng.uniform(-0.005, 0.005, 3)]
+        samples.append(_model1(dn, dd, delay + rng.uniform(-0.005, 0.005)))
+    return nominal, np.max(np.abs(np.array(samples) - nominal), axis=0)
+
+
+def table_6_1_model1_table() -> ComparisonTable:
+    """Table 6.1 row 1: case 5 re-identified with model 1, the listing's way (pmf-1991)."""
+    row = reference.load("6.1").row(case=1)
+    nominal, band = _model1_band()
+    out = []
+    for j, (col, label) in enumerate((("T_f", "delay T_f"), ("a_1", "a_1"), ("b_1", "b_1"), ("SSE", "SSE"))):
+        p = row[col]
+        out.append(Comparison("Table 6.1", f"model 1 {label} (from case 5, pmf-1991)", p, float(nominal[j]),
+                              _half(p) + float(band[j]), unit="s" if col == "T_f" else "",
+                              reason="synthetic noise-free record of the printed case-5 model; tolerance "
+                                     "includes the effect of its rounding"))
+    return ComparisonTable("Table 6.1, model 1: re-identification of the selected case-5 model", tuple(out),
+                           note="The 1991 torque records do not exist; the record is generated from the printed "
+                                "case-5 model, so only the model-1 row (a misfit of that model) can be checked.")
+
+
+TABLES = {
+    "ch4-filter-constants": filter_constants_table,
+    "eq4.20-from-eq4.19": eq_4_20_table,
+    "table4.2-monte-carlo": table_4_2_table,
+    "table4.3-monte-carlo": table_4_3_table,
+    "eq4.35": eq_4_35_table,
+    "table6.1-model1": table_6_1_model1_table,
+}

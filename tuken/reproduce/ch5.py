@@ -1,0 +1,252 @@
+"""Chapter 5 and Section 6.1: the printed controller designs, printed beside recomputed.
+
+Every *computed* number comes from :func:`tuken.design.reproduce_equations` (the designs
+recomputed from the plants the dissertation states, with the parameters documented in
+:data:`tuken.design.SETUPS`); every *printed* number comes from :mod:`tuken.reference`.
+
+One :class:`~tuken.scorecard.Comparison` per printed coefficient. Not compared (they are
+not results): the leading 1 of a monic R (fixed by normalisation) and the coefficients a
+printed polynomial leaves out (the missing constant of ``T_c = 2.93z^2 - 1.51z`` and the
+missing terms of ``T = 4.106z^3``, which are structurally zero in the design).
+
+Status rule (``tolerance`` is always half a unit of the printed last digit):
+
+* ``reproduced``: |computed - printed| <= tolerance;
+* ``partly``: within 5 tolerances (groups without a rounding band: Eqs 5.23-5.25), or
+  outside the tolerance but the printed value lies inside the range the
+  design spans when the stated plant is perturbed within *its* printed rounding
+  (:func:`tuken.design.rounding_sensitivity`, 200 uniform samples, ``seed=0``), i.e.
+  the printed number is consistent with the stated inputs although the rounded inputs
+  cannot pin it down; for Eq 5.31 a 0.08 % difference explained by a listing constant;
+* ``not reproduced``: neither -- a misprint (Eq 6.13's 46.16) or a design that cannot
+  follow from its stated plant (Eqs 6.18-6.20, finding F9).
+
+Findings referred to (``notes/findings_design.md``): F1 tau = 0.30 s (text 0.25 s) for
+Eqs 6.3-6.17; F2 observer at the desired pole for Eqs 5.23-5.25, 6.3-6.9; F5 Eq 6.13
+misprint; F6 the safe plant is ENGINE's hard-coded one; F9 Eqs 6.18-6.20 impossible.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from .. import reference
+from ..design import reproduce_equations, rounding_sensitivity
+from ..scorecard import Comparison, ComparisonTable
+
+__all__ = ["TABLES", "computed", "bands", "SENSITIVITY_SAMPLES", "SENSITIVITY_SEED",
+           "safe_controller_table", "safe_feedforward_table", "cancelling_table",
+           "non_cancelling_table", "origin_observer_table", "modified_search_table",
+           "no_integrator_table"]
+
+SENSITIVITY_SAMPLES = 200
+SENSITIVITY_SEED = 0
+
+_NAMES = {"R": "R", "S": "S", "T": "T"}
+
+
+@lru_cache(maxsize=1)
+def computed() -> dict:
+    """:func:`tuken.design.reproduce_equations` (cached)."""
+    return reproduce_equations()
+
+
+@lru_cache(maxsize=None)
+def bands(key: str) -> dict:
+    """Seeded rounding-sensitivity ranges of design group ``key`` (cached)."""
+    return rounding_sensitivity(key, n_samples=SENSITIVITY_SAMPLES, seed=SENSITIVITY_SEED)
+
+
+def _power_label(k: int) -> str:
+    return "z^0" if k == 0 else ("z" if k == 1 else f"z^{k}")
+
+
+def _printed_coeffs(eq: str):
+    row = reference.equation(eq)
+    return row["name"], list(row["num"])
+
+
+def _status(printed, value, band):
+    """fixed_status for the rule in the module docstring (None = automatic)."""
+    tol = reference.half_unit(printed)
+    if abs(value - printed) <= tol * (1 + 1e-12) or band is None:
+        return None  # automatic: reproduced, partly (within 5 x tol) or not reproduced
+    if band is not None and band[0] - tol <= printed <= band[1] + tol:
+        return "partly"
+    return "not reproduced"
+
+
+def _poly_rows(eq, poly_name, comp, band_key=None, reasons=None, skip_leading_one=True,
+               overrides=None):
+    """Comparisons for the coefficients of printed polynomial ``eq``."""
+    name, printed = _printed_coeffs(eq)
+    comp = np.asarray(comp, float)
+    if len(comp) != len(printed):
+        raise ValueError(f"Eq {eq}: computed has {len(comp)} coefficients, printed {len(printed)}")
+    band = bands(band_key)[poly_name] if band_key else None
+    n = len(printed) - 1
+    rows = []
+    for i, p in enumerate(printed):
+        if i == 0 and skip_leading_one and poly_name == "R":
+            continue
+        if not isinstance(p, float) and p == 0:   # typed 0 for a term the text does not print
+            continue
+        k = n - i
+        b = (float(band[0][i]), float(band[1][i])) if band is not None else None
+        status = _status(p, float(comp[i]), b)
+        reason = (reasons or {}).get(status or "reproduced", "")
+        if b is not None:
+            reason = f"{reason} [rounding band {b[0]:.4g} .. {b[1]:.4g}]".strip()
+        if overrides and k in overrides:
+            status, reason = overrides[k]
+        rows.append(Comparison(f"Eq {eq}", f"{name}: coefficient of {_power_label(k)}", p,
+                               float(comp[i]), reference.half_unit(p), reason=reason,
+                               fixed_status=status))
+    return rows
+
+
+# ----------------------------------------------------------------------------- tables
+def safe_controller_table() -> ComparisonTable:
+    """Eqs 5.23-5.25: ENGINE's safe controller (control2i, tau = 0.25 s, a_o = a)."""
+    c = computed()
+    why = {"reproduced": "ENGINE's hard-coded plant (b=0.0879, 0.0684; a=-1.3509, 0.4711), "
+                         "tau=0.25 s, observer at the desired pole (F2, F6)",
+           "partly": "computed value sits on the rounding boundary (within 5 half-units): "
+                     "-1.7435 = -2 a T(z^2), a = exp(-0.8); the listing hard-codes -1.744",
+           "not reproduced": "more than 5 half-units from the printed digit"}
+    rows = []
+    for eq, p in (("5.23", "R"), ("5.24", "S"), ("5.25", "T")):
+        rows += _poly_rows(eq, p, c[eq], reasons=why)
+    return ComparisonTable("Eqs 5.23-5.25: the safe controller", tuple(rows),
+                           note="Designed from PROGRAM ENGINE's discrete plant constants, which are "
+                                "1.6 % above the ZOH of Eq 4.35 (finding F6).")
+
+
+def safe_feedforward_table() -> ComparisonTable:
+    """Eq 5.31: safe feedforward = ZOH of the speed model over ENGINE's b1 z + b2."""
+    num, den = computed()["5.31"]
+    row = reference.equation("5.31")
+    pn, pd = list(row["num"]), list(row["den"])
+    rows = []
+    for i, p in enumerate(pn):
+        st = None
+        if abs(float(num[i]) - p) <= reference.half_unit(p) * (1 + 1e-12):
+            reason = "ZOH of 4.15/(s^2+3.76s+4.34) at h = 0.2 s"
+        else:
+            st = "partly"
+            reason = (f"ZOH of 4.15/(s^2+3.76s+4.34) gives {num[i]:.5f} "
+                      f"({(num[i] / p - 1) * 100:+.2f} %); ENGINE hard-codes cb1 = 0.06464/b1")
+        rows.append(Comparison("Eq 5.31", f"numerator: coefficient of {_power_label(len(pn) - 1 - i)}",
+                               p, float(num[i]), reference.half_unit(p), reason=reason,
+                               fixed_status=st))
+    for i, p in enumerate(pd):
+        rows.append(Comparison("Eq 5.31", f"denominator: coefficient of {_power_label(len(pd) - 1 - i)}",
+                               p, float(den[i]), reference.half_unit(p),
+                               reason="by construction: ENGINE's b1, b2 (the ZOH of Eq 4.35 gives "
+                                      "0.0865, 0.0673; F6)"))
+    return ComparisonTable("Eq 5.31: the safe feedforward compensator", tuple(rows))
+
+
+_WHY_61 = {"reproduced": "Eq 6.1, tau = 0.30 s (F1), a_o = a (F2)",
+           "partly": "Eq 6.1 with tau = 0.30 s, a_o = a; printed value inside the spread "
+                     "from the plant's 3-digit rounding",
+           "not reproduced": "outside the rounding spread of the stated plant"}
+
+
+def cancelling_table() -> ComparisonTable:
+    """Eqs 6.3-6.5: zero-cancelling design for Eq 6.1 (control2ic)."""
+    c = computed()
+    rows = []
+    for eq, p in (("6.3", "R"), ("6.4", "S"), ("6.5", "T")):
+        rows += _poly_rows(eq, p, c[eq], band_key="6.3-6.5", reasons=_WHY_61)
+    return ComparisonTable("Eqs 6.3-6.5: zero-cancelling controller for Eq 6.1", tuple(rows))
+
+
+def non_cancelling_table() -> ComparisonTable:
+    """Eqs 6.7-6.9: non-cancelling design for Eq 6.1 (control2i)."""
+    c = computed()
+    rows = []
+    for eq, p in (("6.7", "R"), ("6.8", "S"), ("6.9", "T")):
+        rows += _poly_rows(eq, p, c[eq], band_key="6.7-6.9", reasons=_WHY_61)
+    return ComparisonTable("Eqs 6.7-6.9: controller for Eq 6.1 without zero cancellation",
+                           tuple(rows))
+
+
+_WHY_610 = {"reproduced": "Eq 6.10, tau = 0.30 s (F1)",
+            "partly": "Eq 6.10, tau = 0.30 s; ill-conditioned (B(1) = 0.028): printed value "
+                      "inside the spread from the plant's rounding",
+            "not reproduced": "outside the rounding spread of the stated plant"}
+
+
+def origin_observer_table() -> ComparisonTable:
+    """Eqs 6.12-6.14 (observer at the origin) and the text's root of R at -14.4."""
+    c = computed()
+    rows = []
+    for eq, p in (("6.12", "R"), ("6.13", "S"), ("6.14", "T")):
+        ov = None
+        if eq == "6.13":
+            ov = {2: ("not reproduced",
+                      "misprint (F5): S(1) = T(1) requires about 461.6 (a plant inside the "
+                      "rounding gives 461.35)")}
+        rows += _poly_rows(eq, p, c[eq], band_key="6.12-6.14", reasons=_WHY_610, overrides=ov)
+    printed_root = reference.claim("eq6_12_unstable_root")
+    b = bands("6.12-6.14")["max_root"]
+    band = (-float(b[1]), -float(b[0]))   # the unstable root is real and negative
+    rows.append(Comparison("Section 6.1", "unstable root of R (Eq 6.12)", printed_root,
+                           c["6.12 root"], reference.half_unit(printed_root),
+                           reason=f"stated plant gives {c['6.12 root']:.2f}; over the rounding "
+                                  f"box {band[1]:.1f} .. {band[0]:.1f}",
+                           fixed_status=_status(printed_root, c["6.12 root"], band)))
+    return ComparisonTable("Eqs 6.12-6.14: observer at the origin (unstable R) for Eq 6.10",
+                           tuple(rows))
+
+
+def modified_search_table() -> ComparisonTable:
+    """Eqs 6.15-6.17 (the modified search, control3i) and its end point a_o = 0.42."""
+    c = computed()
+    rows = []
+    for eq, p in (("6.15", "R"), ("6.16", "S"), ("6.17", "T")):
+        rows += _poly_rows(eq, p, c[eq], band_key="6.15-6.17", reasons=_WHY_610)
+    printed = reference.claim("modified_observer_zero")
+    b = bands("6.15-6.17")["a_o"]
+    band = (float(b[0]), float(b[1]))
+    rows.append(Comparison("Section 6.1", "observer zero a_o where the search stops", printed,
+                           c["6.15 a_o"], reference.half_unit(printed),
+                           reason=f"stated plant stops at {c['6.15 a_o']:.2f}; over the rounding "
+                                  f"box {band[0]:.2f} .. {band[1]:.2f}",
+                           fixed_status=_status(printed, c["6.15 a_o"], band)))
+    return ComparisonTable("Eqs 6.15-6.17: the modified pole-zero assignment for Eq 6.10",
+                           tuple(rows))
+
+
+def no_integrator_table() -> ComparisonTable:
+    """Eqs 6.18-6.20: printed first-degree R, S, T cannot come from Eq 6.10 (F9)."""
+    c = computed()
+    rows = []
+    for eq, p in (("6.18", "R"), ("6.19", "S"), ("6.20", "T")):
+        name, printed = _printed_coeffs(eq)
+        comp = np.asarray(c[eq])
+        n = len(printed) - 1
+        for i, v in enumerate(printed):
+            if i == 0 and p == "R":
+                continue
+            rows.append(Comparison(
+                f"Eq {eq}", f"{name}: coefficient of {_power_label(n - i)}", v, None,
+                reference.half_unit(v), fixed_status="not reproduced",
+                reason=(f"a first-degree {p} cannot place the 4 poles of a 3rd-order plant (F9); "
+                        f"the stated recipe gives deg {p} = {len(comp) - 1}")))
+    return ComparisonTable("Eqs 6.18-6.20: controller without integrator (said to be for Eq 6.10)",
+                           tuple(rows),
+                           note="T = 2.93z - 1.51 is T_c of Eq 6.5 divided by z (finding F9).")
+
+
+TABLES = {
+    "eq5.23-5.25-safe-controller": safe_controller_table,
+    "eq5.31-safe-feedforward": safe_feedforward_table,
+    "eq6.3-6.5-cancelling": cancelling_table,
+    "eq6.7-6.9-non-cancelling": non_cancelling_table,
+    "eq6.12-6.14-origin-observer": origin_observer_table,
+    "eq6.15-6.17-modified-search": modified_search_table,
+    "eq6.18-6.20-no-integrator": no_integrator_table,
+}

@@ -1,0 +1,1 @@
+"""Interactive widgets for the book notebooks (ipywidgets; testable without a browser)."""

@@ -1,0 +1,140 @@
+"""Chapter 4 widget: noise level and record length in the PMF vs ELS (and SRIVC) comparison.
+
+The Section 4.3.3 experiment (:func:`tuken.ident.table_4_2_experiment`: Eq 4.19 sampled at
+50 Hz, uniform input, white noise of variance NSR x var(u)) is run for a few seeds at the
+chosen NSR and record length, for PMF least squares (FOH output filters), recursive ELS
+(P(0) = 1e10, as the listing's ``rud``) and SRIVC.  Shown: the unit step responses of the
+identified discrete models against Eq 4.20, and the b1 estimates per seed against the truth.
+
+:func:`explore_noise` does the work and returns a :class:`NoiseView` (a small frozen result
+that tests can check); :func:`noise_widget` wraps it in ``ipywidgets.interactive`` (the
+result is in ``widget.result`` and is not auto-displayed).  Both call ``plt.show()`` when
+they draw, as a widget callback must.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+
+from tuken.ident import table_4_2_experiment
+
+__all__ = ["METHODS", "NoiseView", "explore_noise", "noise_widget"]
+
+METHODS = ("pmf", "els", "srivc")
+
+
+def _true_model():
+    """Eq 4.19 sampled exactly (ZOH, 50 Hz) in Table 4.2's convention (a1, a2, b1, b2)."""
+    from tuken.ident import zoh
+    nz, dz, _ = zoh([3.5], [1.0, 3.0, 3.5], 0.02)
+    return (-dz[1], -dz[2], nz[-2], nz[-1])
+
+
+TRUE = _true_model()
+
+
+@dataclass(frozen=True, eq=False)
+class NoiseView:
+    """What one widget update computed.
+
+    ``estimates[method]``: array (n_seeds, 5) of (a1, a2, b1, b2, SSE) in Table 4.2's
+    convention; ``mean``/``spread``: over seeds; ``gain_error[method]``: mean relative error
+    of the static gain (b1+b2)/(1-a1-a2) against the true Eq 4.19 gain 1; ``t``,
+    ``step[method]``: mean-parameter unit step response (50 Hz)."""
+
+    nsr_percent: float
+    n_samples: int
+    seeds: tuple
+    estimates: dict
+    mean: dict
+    spread: dict
+    gain_error: dict
+    t: np.ndarray
+    step: dict
+    step_true: np.ndarray
+
+    def __repr__(self):
+        parts = ", ".join(f"{m}: b1={1e3 * self.mean[m][2]:.3f}e-3 gain err {100 * self.gain_error[m]:+.1f}%"
+                          for m in self.mean)
+        return f"NoiseView(NSR {self.nsr_percent:g} %, N {self.n_samples}, seeds {list(self.seeds)}: {parts})"
+
+
+def _check(nsr_percent, n_samples, n_seeds):
+    if not (np.isfinite(nsr_percent) and 0 <= nsr_percent <= 500):
+        raise ValueError(f"nsr_percent must be in [0, 500] %, got {nsr_percent!r}")
+    if int(n_samples) != n_samples or not 100 <= n_samples <= 20000:
+        raise ValueError(f"n_samples must be an integer in [100, 20000], got {n_samples!r}")
+    if int(n_seeds) != n_seeds or not 1 <= n_seeds <= 20:
+        raise ValueError(f"n_seeds must be an integer in [1, 20], got {n_seeds!r}")
+
+
+def _step(th, n=150):
+    a1, a2, b1, b2 = th[:4]
+    return scipy.signal.lfilter([0.0, b1, b2], [1.0, -a1, -a2], np.ones(n))
+
+
+def explore_noise(nsr_percent: float = 30.0, n_samples: int = 500, n_seeds: int = 3, draw: bool = True
+                  ) -> NoiseView:
+    """Run the Section 4.3.3 experiment for seeds 0..n_seeds-1 and (if ``draw``) plot it."""
+    _check(float(nsr_percent), n_samples, n_seeds)
+    seeds = tuple(range(int(n_seeds)))
+    est = {m: np.array([table_4_2_experiment(float(nsr_percent), int(n_samples), s, methods=METHODS,
+                                             els_p0=1e10).estimates[m] for s in seeds]) for m in METHODS}
+    mean = {m: v.mean(axis=0) for m, v in est.items()}
+    spread = {m: v.std(axis=0) for m, v in est.items()}
+    gain = {m: float(np.mean((v[:, 2] + v[:, 3]) / (1 - v[:, 0] - v[:, 1]) - 1.0)) for m, v in est.items()}
+    t = 0.02 * np.arange(150)
+    view = NoiseView(float(nsr_percent), int(n_samples), seeds, est, mean, spread, gain, t,
+                     {m: _step(mean[m]) for m in METHODS}, _step(TRUE))
+    if draw:
+        import matplotlib.pyplot as plt
+        fig = _draw(view)
+        plt.show()
+        plt.close(fig)
+    return view
+
+
+def _draw(v: NoiseView):
+    import matplotlib.pyplot as plt
+    fig, (a0, a1) = plt.subplots(1, 2, figsize=(10, 3.6))
+    a0.plot(v.t, v.step_true, "k", lw=2, label="Eq 4.19 sampled (true)")
+    for i, m in enumerate(METHODS):
+        a0.plot(v.t, v.step[m], color=f"C{i}", ls=("-", ":", "--")[i], label=f"{m} (mean parameters)")
+        a1.plot(np.arange(len(v.seeds)) + 0.1 * i, 1e3 * v.estimates[m][:, 2], "o", color=f"C{i}", label=m)
+    a0.set_xlabel("time [s]")
+    a0.set_ylabel("unit step response")
+    a0.set_ylim(-0.2, 2.0)
+    a1.axhline(1e3 * TRUE[2], color="k", lw=1, label="true b1")
+    a1.set_yscale("log")
+    a1.set_xlabel("seed")
+    a1.set_ylabel("b1 [1e-3]")
+    for ax in (a0, a1):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small")
+    fig.suptitle(f"NSR {v.nsr_percent:g} %, N = {v.n_samples}: " + ", ".join(
+        f"{m} gain error {100 * v.gain_error[m]:+.1f} %" for m in METHODS), fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def noise_widget(nsr_percent: float = 30.0, n_samples: int = 500, n_seeds: int = 3):
+    """``ipywidgets.interactive`` around :func:`explore_noise`.
+
+    Children (in order): NSR slider (0-100 %), record-length slider (250-4000 samples),
+    seeds slider (1-5), then the output area.  ``widget.result`` holds the latest
+    :class:`NoiseView`."""
+    import ipywidgets as W
+    _check(float(nsr_percent), n_samples, n_seeds)
+    style = {"description_width": "initial"}
+    controls = dict(
+        nsr_percent=W.FloatSlider(value=nsr_percent, min=0.0, max=100.0, step=5.0, description="NSR [%]",
+                                  readout_format=".0f", continuous_update=False, style=style),
+        n_samples=W.IntSlider(value=n_samples, min=250, max=4000, step=250, description="record length N",
+                              continuous_update=False, style=style),
+        n_seeds=W.IntSlider(value=n_seeds, min=1, max=5, step=1, description="seeds",
+                            continuous_update=False, style=style),
+        draw=W.fixed(True),
+    )
+    return W.interactive(explore_noise, **controls)
