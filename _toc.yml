@@ -6,6 +6,7 @@ parts:
       - file: book/ch1_2_introduction
       - file: notebooks/ch4_parameter_estimation
       - file: notebooks/ch5_1_epa_cycle
+      - file: notebooks/ch5_controller_design
   - caption: Appendices
     chapters:
       - file: notebooks/appendix_a_regressions

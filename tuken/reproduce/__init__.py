@@ -12,7 +12,7 @@ import importlib
 from ..scorecard import ComparisonTable
 
 #: modules that contribute comparison groups; each exposes ``TABLES``: name -> function
-MODULES = ("tuken.reproduce.ch4", "tuken.reproduce.sec5_1")
+MODULES = ("tuken.reproduce.ch4", "tuken.reproduce.sec5_1", "tuken.reproduce.ch5")
 
 
 def all_tables(modules=MODULES) -> dict[str, ComparisonTable]:

@@ -1,0 +1,139 @@
+"""Scorecard of Chapter 5 / Section 6.1 designs: every Comparison has the status the notes claim.
+
+If a change in ``tuken.design`` moves a recomputed coefficient across its tolerance (or out of
+the rounding band of its stated plant), the corresponding assertion fails. Statuses follow
+``notes/findings_design.md`` (F1, F2, F5, F6, F9) and the rule in ``tuken/reproduce/ch5.py``.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from tuken import reference
+from tuken.reproduce import ch5
+from tuken.scorecard import ComparisonTable
+
+R, P, N = "reproduced", "partly", "not reproduced"
+
+# (source, item) -> status, per table
+EXPECTED = {
+    "eq5.23-5.25-safe-controller": {
+        ("Eq 5.23", "R: coefficient of z"): R, ("Eq 5.23", "R: coefficient of z^0"): R,
+        ("Eq 5.24", "S: coefficient of z^2"): R, ("Eq 5.24", "S: coefficient of z"): R,
+        ("Eq 5.24", "S: coefficient of z^0"): R,
+        ("Eq 5.25", "T: coefficient of z^2"): R,
+        ("Eq 5.25", "T: coefficient of z"): P,        # -1.7435 on the rounding boundary
+        ("Eq 5.25", "T: coefficient of z^0"): R,
+    },
+    "eq5.31-safe-feedforward": {
+        ("Eq 5.31", "numerator: coefficient of z"): P,  # 0.06469 vs 0.06464 (+0.08 %)
+        ("Eq 5.31", "numerator: coefficient of z^0"): R,
+        ("Eq 5.31", "denominator: coefficient of z"): R,
+        ("Eq 5.31", "denominator: coefficient of z^0"): R,
+    },
+    "eq6.3-6.5-cancelling": {
+        ("Eq 6.3", "R_c: coefficient of z"): P, ("Eq 6.3", "R_c: coefficient of z^0"): P,
+        ("Eq 6.4", "S_c: coefficient of z^2"): P, ("Eq 6.4", "S_c: coefficient of z"): P,
+        ("Eq 6.4", "S_c: coefficient of z^0"): P,
+        ("Eq 6.5", "T_c: coefficient of z^2"): P, ("Eq 6.5", "T_c: coefficient of z"): P,
+    },
+    "eq6.7-6.9-non-cancelling": {
+        ("Eq 6.7", "R: coefficient of z"): P, ("Eq 6.7", "R: coefficient of z^0"): P,
+        ("Eq 6.8", "S: coefficient of z^2"): P, ("Eq 6.8", "S: coefficient of z"): P,
+        ("Eq 6.8", "S: coefficient of z^0"): P,
+        ("Eq 6.9", "T: coefficient of z^2"): P, ("Eq 6.9", "T: coefficient of z"): P,
+        ("Eq 6.9", "T: coefficient of z^0"): R,
+    },
+    "eq6.12-6.14-origin-observer": {
+        ("Eq 6.12", "R: coefficient of z^2"): P, ("Eq 6.12", "R: coefficient of z"): P,
+        ("Eq 6.12", "R: coefficient of z^0"): P,
+        ("Eq 6.13", "S: coefficient of z^3"): P,
+        ("Eq 6.13", "S: coefficient of z^2"): N,      # misprint 46.16 (F5)
+        ("Eq 6.13", "S: coefficient of z"): P, ("Eq 6.13", "S: coefficient of z^0"): P,
+        ("Eq 6.14", "T: coefficient of z^3"): P,
+        ("Section 6.1", "unstable root of R (Eq 6.12)"): P,
+    },
+    "eq6.15-6.17-modified-search": {
+        **{("Eq 6.15", f"R*: coefficient of {k}"): P for k in ("z^2", "z", "z^0")},
+        **{("Eq 6.16", f"S*: coefficient of {k}"): P for k in ("z^3", "z^2", "z", "z^0")},
+        **{("Eq 6.17", f"T*: coefficient of {k}"): P for k in ("z^3", "z^2", "z", "z^0")},
+        ("Section 6.1", "observer zero a_o where the search stops"): P,
+    },
+    "eq6.18-6.20-no-integrator": {
+        ("Eq 6.18", "R: coefficient of z^0"): N,
+        ("Eq 6.19", "S: coefficient of z"): N, ("Eq 6.19", "S: coefficient of z^0"): N,
+        ("Eq 6.20", "T: coefficient of z"): N, ("Eq 6.20", "T: coefficient of z^0"): N,
+    },
+}
+
+
+@pytest.fixture(scope="module")
+def tables():
+    return {name: fn() for name, fn in ch5.TABLES.items()}
+
+
+def test_tables_cover_expected_groups(tables):
+    assert set(tables) == set(EXPECTED)
+    for t in tables.values():
+        assert isinstance(t, ComparisonTable) and len(t) > 0
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_every_comparison_has_the_claimed_status(tables, name):
+    got = {(r.source, r.item): r.status for r in tables[name]}
+    assert got == EXPECTED[name]
+
+
+def test_printed_values_come_from_reference_and_tolerance_is_half_unit(tables):
+    for t in tables.values():
+        for r in t:
+            assert isinstance(r.printed, reference.PrintedNumber), (r.source, r.item)
+            assert r.abs_tolerance == pytest.approx(reference.half_unit(r.printed))
+            assert r.reason, (r.source, r.item)
+
+
+def test_one_comparison_per_printed_coefficient(tables):
+    # every printed coefficient except a monic R's leading 1 and terms the text does not print
+    for eq in ("5.23", "5.24", "5.25", "6.3", "6.4", "6.5", "6.7", "6.8", "6.9", "6.12", "6.13",
+               "6.14", "6.15", "6.16", "6.17", "6.18", "6.19", "6.20"):
+        row = reference.equation(eq)
+        n_printed = sum(1 for i, c in enumerate(row["num"])
+                        if isinstance(c, float) and not (i == 0 and row["name"].startswith("R")))
+        n_rows = sum(1 for t in tables.values() for r in t if r.source == f"Eq {eq}")
+        assert n_rows == n_printed, eq
+
+
+def test_reproduced_rows_are_really_within_half_a_unit(tables):
+    for t in tables.values():
+        for r in t:
+            if r.status == R:
+                assert abs(r.computed - r.printed) <= reference.half_unit(r.printed) * (1 + 1e-9)
+            else:
+                assert r.computed is None or abs(r.computed - r.printed) > reference.half_unit(r.printed)
+
+
+def test_partly_rows_lie_inside_the_rounding_band(tables):
+    # a 'partly' row of Eqs 6.3-6.17 must have its printed value inside the seeded band
+    for name in ("eq6.3-6.5-cancelling", "eq6.7-6.9-non-cancelling",
+                 "eq6.12-6.14-origin-observer", "eq6.15-6.17-modified-search"):
+        for r in tables[name]:
+            if r.status == P and r.source.startswith("Eq"):
+                assert "rounding band" in r.reason
+                lo, hi = (float(x) for x in r.reason.split("rounding band ")[1].rstrip("]").split(" .. "))
+                assert lo - 1e-3 * abs(lo) - r.abs_tolerance <= r.printed <= hi + 1e-3 * abs(hi) + r.abs_tolerance
+
+
+def test_misprint_6_13_would_be_partly_with_461_6():
+    # F5: with 461.6 the printed S satisfies S(1) = T(1) ~ 4.106 and lies inside the band
+    s = [-180.55, 461.6, -387.59, 110.66]
+    assert sum(s) == pytest.approx(4.106, abs=0.02)
+    lo, hi = ch5.bands("6.12-6.14")["S"]
+    assert lo[1] <= 461.6 <= hi[1]
+    assert not lo[1] <= 46.16 <= hi[1]
+
+
+def test_unstable_root_and_search_end_from_stated_plant():
+    c = ch5.computed()
+    assert c["6.12 root"] < -1.0                    # outside the unit circle, as the text says
+    assert math.isclose(c["6.15 a_o"], 0.46, abs_tol=1e-9)
+    assert np.all(np.abs(np.roots(c["6.15"])) <= 1.0 + 1e-9)

@@ -1,0 +1,28 @@
+"""The test-cell interface and its implementations (simulator, emulator, hardware drivers).
+
+* :class:`TestCell`, :class:`Measurement`, :class:`StepTestRecord` (:mod:`.cell`);
+* :class:`SimulatedTestCell`, :func:`emulated_test_cell` (:mod:`.simulated`);
+* :class:`SerialActuator`, :class:`SimulatedActuator` and the command set (:mod:`.actuator`);
+* :class:`DAQ`, :class:`SimulatedDAQ` (:mod:`.daq`);
+* :class:`ActuatorEmulator`, :class:`Faults` (:mod:`.emulator`);
+* :class:`Journal`, :func:`read_journal`, :func:`journal_samples` (:mod:`.journal`);
+* :class:`SafetyLimits` and the trips (:mod:`.safety`).
+"""
+from .actuator import (SLEW_CLOSE, SLEW_OPEN, STOP, Actuator, ActuatorError, ActuatorProtocolError, ActuatorTimeout,
+                       SerialActuator, SimulatedActuator, format_move, parse_command)
+from .cell import IDLE_RPM, Measurement, RealTimeClock, SimulatedClock, StepTestRecord, TestCell
+from .daq import DAQ, SimulatedDAQ
+from .emulator import ActuatorEmulator, Faults
+from .journal import Journal, journal_samples, read_journal
+from .safety import (ActuatorTrip, ControlLoopAbort, EngineDoesNotFire, HangWatchdog, LimitSwitchTrip,
+                     MeasurementTrip, SafetyLimits, SafetyStop, WatchdogTrip, check_measurement)
+from .simulated import SimulatedTestCell, emulated_test_cell
+
+__all__ = [
+    "SLEW_CLOSE", "SLEW_OPEN", "STOP", "Actuator", "ActuatorError", "ActuatorProtocolError", "ActuatorTimeout",
+    "SerialActuator", "SimulatedActuator", "format_move", "parse_command",
+    "IDLE_RPM", "Measurement", "RealTimeClock", "SimulatedClock", "StepTestRecord", "TestCell",
+    "DAQ", "SimulatedDAQ", "ActuatorEmulator", "Faults", "Journal", "journal_samples", "read_journal",
+    "ActuatorTrip", "ControlLoopAbort", "EngineDoesNotFire", "HangWatchdog", "LimitSwitchTrip", "MeasurementTrip",
+    "SafetyLimits", "SafetyStop", "WatchdogTrip", "check_measurement", "SimulatedTestCell", "emulated_test_cell",
+]

@@ -1,0 +1,202 @@
+"""The step-motor actuator's RS-232 command set and drivers.
+
+Command set of the listings (``WRITE(9) STEP,CARR`` to ``COM1``), each a 9-character
+field terminated by a carriage return (``CARR = 13``):
+
+=================  =====================================================
+``    +0100\\r``   move 100 steps open (``STEP(6:9)`` = ``I4.4``)
+``    -0100\\r``   move 100 steps closed
+``        @\\r``   stop (also sent for a zero command)
+``      M+5\\r``   slew open until stopped (START, IDENT)
+``      M-5\\r``   slew closed until stopped (START, STOP, IDENT)
+=================  =====================================================
+
+The listings write blind.  This driver requires an acknowledgement: the actuator (or
+:class:`~tuken.hardware.emulator.ActuatorEmulator`) echoes the command, stripped of
+padding, followed by ``\\r``.  A missing echo within ``timeout`` raises
+:class:`ActuatorTimeout`; a different one raises :class:`ActuatorProtocolError` -- never
+silent.  ``expect_echo=False`` drives a device that does not echo (as in 1991).
+
+Rate limit: commands closer than ``1/max_rate_hz`` (7 Hz, Section 5.6) are held and
+merged into the next one (``poll`` sends what is held once allowed).
+"""
+from __future__ import annotations
+
+import re
+import time
+from abc import ABC, abstractmethod
+
+__all__ = ["format_move", "STOP", "SLEW_OPEN", "SLEW_CLOSE", "parse_command", "ActuatorError", "ActuatorTimeout",
+           "ActuatorProtocolError", "Actuator", "SerialActuator", "SimulatedActuator", "MAX_STEPS_PER_COMMAND"]
+
+MAX_STEPS_PER_COMMAND = 9999
+STOP = "@".rjust(9)
+SLEW_OPEN = "M+5".rjust(9)
+SLEW_CLOSE = "M-5".rjust(9)
+_CMD = re.compile(r"^\s*(?:(?P<move>[+-]\d{4})|(?P<stop>@)|M(?P<slew>[+-])5)\s*$")
+
+
+def format_move(n: int) -> str:
+    """The 9-character field of a relative move (``STEP``/``STEPP`` of ONESHOT); 0 -> stop."""
+    if isinstance(n, bool) or not isinstance(n, int):
+        raise TypeError(f"step command must be an int, got {type(n).__name__}")
+    if abs(n) > MAX_STEPS_PER_COMMAND:
+        raise ValueError(f"step command {n} outside +-{MAX_STEPS_PER_COMMAND} (four digits)")
+    if n == 0:
+        return STOP
+    return f"{'+' if n > 0 else '-'}{abs(n):04d}".rjust(9)
+
+
+def parse_command(text: str):
+    """Parse one command (without CR): ``("move", n)``, ``("stop", 0)``, ``("slew", +-1)``.
+
+    Raises ValueError for anything else.
+    """
+    m = _CMD.match(text)
+    if not m:
+        raise ValueError(f"not an actuator command: {text!r}")
+    if m.group("move"):
+        return "move", int(m.group("move"))
+    if m.group("stop"):
+        return "stop", 0
+    return "slew", 1 if m.group("slew") == "+" else -1
+
+
+class ActuatorError(RuntimeError):
+    """The actuator link failed."""
+
+
+class ActuatorTimeout(ActuatorError):
+    """No (complete) acknowledgement within the timeout."""
+
+
+class ActuatorProtocolError(ActuatorError):
+    """The acknowledgement does not match the command."""
+
+
+class Actuator(ABC):
+    """Relative step commands, slew and stop, with the 7 Hz rate limit."""
+
+    def __init__(self, clock=time.monotonic, max_rate_hz: float = 7.0, rate_tolerance_s: float = 0.015):
+        if max_rate_hz <= 0:
+            raise ValueError("max_rate_hz must be positive")
+        self.clock = clock
+        self.min_interval_s = 1.0 / max_rate_hz - rate_tolerance_s
+        self._last_send = -1e9
+        self.pending = 0
+        self.sent = 0
+
+    @abstractmethod
+    def _send(self, kind: str, value: int) -> None:
+        """Deliver one command ("move", n) / ("stop", 0) / ("slew", +-1)."""
+
+    def move(self, n: int) -> int:
+        """Relative move; returns the steps sent now (0 if held by the rate limit)."""
+        if isinstance(n, bool) or not isinstance(n, int):
+            raise TypeError(f"step command must be an int, got {type(n).__name__}")
+        total = self.pending + n
+        if total == 0:
+            self.pending = 0
+            return 0
+        now = self.clock()
+        if now - self._last_send < self.min_interval_s:
+            self.pending = total
+            return 0
+        if abs(total) > MAX_STEPS_PER_COMMAND:
+            raise ValueError(f"step command {total} outside +-{MAX_STEPS_PER_COMMAND}")
+        self.pending = 0
+        self._send("move", total)
+        self._last_send = now
+        self.sent += 1
+        return total
+
+    def poll(self) -> int:
+        """Send held steps if the rate limit allows; returns the steps sent."""
+        if self.pending and self.clock() - self._last_send >= self.min_interval_s:
+            return self.move(0)
+        return 0
+
+    def stop(self) -> None:
+        """Stop immediately (not rate limited: safety); discards held steps."""
+        self.pending = 0
+        self._send("stop", 0)
+        self._last_send = self.clock()
+
+    def slew(self, direction: int) -> None:
+        """Start a slew (``M+5`` for direction > 0, ``M-5`` otherwise)."""
+        self.pending = 0
+        self._send("slew", 1 if direction > 0 else -1)
+        self._last_send = self.clock()
+
+    def close(self) -> None:
+        pass
+
+
+class SerialActuator(Actuator):
+    """The real actuator over RS-232 (pyserial).
+
+    ``port``: a device (``"COM1"``, ``"/dev/ttyS0"``, a pseudo-terminal) or a pyserial URL;
+    or pass an open serial-like object as ``connection`` (tests).  ``timeout``: seconds to
+    wait for the echo.  9600 baud, 8N1 by default.
+    """
+
+    def __init__(self, port: str | None = None, *, connection=None, baudrate: int = 9600, timeout: float = 0.5,
+                 expect_echo: bool = True, clock=time.monotonic, max_rate_hz: float = 7.0,
+                 rate_tolerance_s: float = 0.015):
+        super().__init__(clock, max_rate_hz, rate_tolerance_s)
+        if connection is None:
+            if port is None:
+                raise ValueError("give a serial port or an open connection")
+            import serial
+            connection = serial.serial_for_url(port, baudrate=baudrate, timeout=timeout, write_timeout=timeout)
+        self.conn = connection
+        self.timeout = float(timeout)
+        self.expect_echo = bool(expect_echo)
+        self.log: list = []
+
+    def _send(self, kind: str, value: int) -> None:
+        text = format_move(value) if kind == "move" else (STOP if kind == "stop" else
+                                                          (SLEW_OPEN if value > 0 else SLEW_CLOSE))
+        self.transact(text)
+
+    def transact(self, text: str) -> str:
+        """Write ``text + CR``; return the echo (checked) or '' without echo."""
+        if hasattr(self.conn, "reset_input_buffer"):
+            self.conn.reset_input_buffer()
+        self.conn.write(text.encode("ascii") + b"\r")
+        if hasattr(self.conn, "flush"):
+            self.conn.flush()
+        self.log.append(text)
+        if not self.expect_echo:
+            return ""
+        reply = self.conn.read_until(b"\r")
+        if not reply.endswith(b"\r"):
+            raise ActuatorTimeout(f"no acknowledgement of {text.strip()!r} within {self.timeout:.2f} s"
+                                  + (f" (got {reply!r})" if reply else ""))
+        got = reply[:-1].decode("ascii", "replace").strip()
+        if got != text.strip():
+            raise ActuatorProtocolError(f"garbled acknowledgement of {text.strip()!r}: {reply!r}")
+        return got
+
+    def close(self) -> None:
+        try:
+            self.conn.close()
+        except Exception:   # closing a broken port must not hide the original error
+            pass
+
+
+class SimulatedActuator(Actuator):
+    """The simulated plant's actuator, driven directly (no serial line)."""
+
+    def __init__(self, plant, clock=None, max_rate_hz: float = 7.0, rate_tolerance_s: float = 0.015):
+        super().__init__(clock or (lambda: plant.t), max_rate_hz, rate_tolerance_s)
+        self.plant = plant
+
+    def _send(self, kind: str, value: int) -> None:
+        p = self.plant
+        if kind == "move":
+            p.command_steps(value)
+        elif kind == "stop":
+            p.stop_actuator()
+        else:
+            p.slew(value)

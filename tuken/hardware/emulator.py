@@ -1,0 +1,134 @@
+"""The step-motor actuator served on a pseudo-terminal, with fault injection.
+
+:class:`ActuatorEmulator` opens a pseudo-terminal pair; the driver
+(:class:`~tuken.hardware.actuator.SerialActuator`) opens ``emulator.port`` (a real OS
+serial device, ``/dev/pts/N``) with pyserial, exactly as it would open ``COM1``.  A
+thread reads the command set of the listings, applies each command to the simulated
+plant's actuator and echoes it.  Hardware-in-the-loop without hardware.
+
+Faults (:class:`Faults`, changeable while running):
+
+* ``lose_small`` -- commands with ``|n| <= 5`` are acknowledged but not executed
+  (Section 5.6: "input commands ... less than or equal to 5 were sometimes not
+  transferred"); a probability in [0, 1].
+* ``latency_s`` -- extra delay before each acknowledgement (wall clock).
+* ``silent`` -- no acknowledgement at all (the driver times out).
+* ``garble`` -- the acknowledgement is corrupted.
+* ``stuck`` -- commands are acknowledged, the carriage does not move.
+"""
+from __future__ import annotations
+
+import os
+import select
+import threading
+import time
+import tty
+from dataclasses import dataclass
+
+import numpy as np
+
+from .actuator import parse_command
+
+__all__ = ["Faults", "ActuatorEmulator"]
+
+
+@dataclass
+class Faults:
+    lose_small: float = 0.0
+    latency_s: float = 0.0
+    silent: bool = False
+    garble: bool = False
+    stuck: bool = False
+
+
+class ActuatorEmulator:
+    """Serve the actuator command set for ``plant`` (an EngineDynoPlant) on a pty.
+
+    ``lock``: the lock the simulation clock holds while stepping the plant (commands
+    are applied under it).  Use as a context manager or call :meth:`close`.
+    """
+
+    def __init__(self, plant, faults: Faults | None = None, lock=None, seed: int = 0):
+        self.plant = plant
+        self.faults = faults or Faults()
+        self.lock = lock or threading.Lock()
+        self.rng = np.random.default_rng(seed)
+        self.master, self.slave = os.openpty()
+        tty.setraw(self.slave)
+        self.port = os.ttyname(self.slave)
+        self.received: list = []
+        self.executed: list = []
+        self.errors: list = []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._serve, name="tuken-actuator-emulator", daemon=True)
+        self._thread.start()
+
+    def _serve(self):
+        buf = b""
+        while not self._stop.is_set():
+            r, _, _ = select.select([self.master], [], [], 0.05)
+            if not r:
+                continue
+            try:
+                data = os.read(self.master, 256)
+            except OSError:
+                return
+            if not data:
+                continue
+            buf += data
+            while b"\r" in buf:
+                line, buf = buf.split(b"\r", 1)
+                self._handle(line.decode("ascii", "replace"))
+
+    def _handle(self, text: str):
+        self.received.append(text)
+        f = self.faults
+        try:
+            kind, value = parse_command(text)
+        except ValueError as exc:
+            self.errors.append(str(exc))
+            self._reply(b"?\r")
+            return
+        act = self.plant.actuator
+        with self.lock:
+            act.stuck = bool(f.stuck)
+            lost = kind == "move" and abs(value) <= 5 and f.lose_small > 0 and \
+                (f.lose_small >= 1 or self.rng.random() < f.lose_small)
+            if not lost:
+                if kind == "move":
+                    self.plant.command_steps(value)
+                elif kind == "stop":
+                    self.plant.stop_actuator()
+                else:
+                    self.plant.slew(value)
+                self.executed.append((self.plant.t, kind, value))
+        if f.silent:
+            return
+        if f.latency_s > 0:
+            time.sleep(f.latency_s)
+        echo = text.strip().encode("ascii")
+        if f.garble:
+            echo = echo[::-1] + b"#"
+        self._reply(echo + b"\r")
+
+    def _reply(self, data: bytes):
+        try:
+            os.write(self.master, data)
+        except OSError:
+            pass
+
+    def close(self):
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=1.0)
+        for fd in (self.master, self.slave):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

@@ -1,0 +1,149 @@
+"""Safety limits, trips and the watchdog of the test cell.
+
+A *trip* is a :class:`SafetyStop` exception raised after the cell has been brought to
+the safe state (rack closed, dynamometer stopped) with the reason written to the
+journal.  Subclasses name the cause: :class:`LimitSwitchTrip` (the listings' limit-switch
+test: actuator position outside about 1.2-4.6 V), :class:`MeasurementTrip` (NaN or
+implausible reading), :class:`ActuatorTrip` (serial timeout, garbled reply, stuck
+actuator, lost commands), :class:`WatchdogTrip` (missed control deadlines or a hung
+loop), :class:`ControlLoopAbort` (an exception inside the control loop).
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass
+
+__all__ = ["SafetyStop", "LimitSwitchTrip", "MeasurementTrip", "ActuatorTrip", "WatchdogTrip", "ControlLoopAbort",
+           "EngineDoesNotFire", "SafetyLimits", "check_measurement", "HangWatchdog"]
+
+
+class SafetyStop(RuntimeError):
+    """The cell was brought to the safe state; ``reason`` says why."""
+
+    def __init__(self, reason: str):
+        super().__init__(reason)
+        self.reason = reason
+
+
+class LimitSwitchTrip(SafetyStop):
+    """Actuator position outside the limit-switch band (ONESHOT label 11)."""
+
+
+class MeasurementTrip(SafetyStop):
+    """A NaN or implausible measurement."""
+
+
+class ActuatorTrip(SafetyStop):
+    """The actuator did not do what it was told (timeout, garbled reply, stuck, lost commands)."""
+
+
+class WatchdogTrip(SafetyStop):
+    """The control loop missed its deadlines or stopped calling the cell."""
+
+
+class ControlLoopAbort(SafetyStop):
+    """An exception inside the control loop (the ``with`` block) stopped the run."""
+
+
+class EngineDoesNotFire(SafetyStop):
+    """START: the throttle reached 2.2 V without the torque rising above -10 ft-lb."""
+
+
+@dataclass(frozen=True)
+class SafetyLimits:
+    """Limits enforced by :class:`~tuken.hardware.TestCell` whatever the controller asks.
+
+    ``limit_low_v``/``limit_high_v``: limit-switch band of the position sensor (ONESHOT:
+    1.20/4.60 V; ENGINE uses 0.80/4.80).  ``command_low_v``/``command_high_v``: the
+    relative command is clipped so the target stays within these (``IMAX=(C-1.40)*490.2``,
+    ``IMIN=(C-4.40)*490.2``).  ``max_command_rate_hz``: actuator microprocessor limit
+    (7 Hz, Section 5.6); ``rate_tolerance_s`` allows the 50 Hz/10 ms timing quantisation.
+    ``speed_max_rpm``, ``torque_min_ftlb``/``torque_max_ftlb``: plausibility band of the
+    readings (the converter spans about -2450..2470 rpm and +-242 ft-lb).
+    ``max_speed_reference_rpm``: largest reference sent to the dynamometer.
+    ``position_tolerance_steps``: allowed mismatch between commanded and measured actuator
+    travel; ``position_settle_s``: time after which a command must have been executed.
+    """
+
+    limit_low_v: float = 1.20
+    limit_high_v: float = 4.60
+    command_low_v: float = 1.40
+    command_high_v: float = 4.40
+    max_command_rate_hz: float = 7.0
+    rate_tolerance_s: float = 0.015
+    speed_max_rpm: float = 2450.0
+    speed_min_rpm: float = -50.0
+    torque_min_ftlb: float = -235.0
+    torque_max_ftlb: float = 235.0
+    max_speed_reference_rpm: float = 2300.0
+    position_tolerance_steps: float = 8.0
+    position_settle_s: float = 0.4
+    max_missed_deadlines: int = 3
+
+    def __post_init__(self):
+        if not (self.limit_low_v < self.command_low_v < self.command_high_v < self.limit_high_v):
+            raise ValueError("need limit_low_v < command_low_v < command_high_v < limit_high_v")
+        if self.max_command_rate_hz <= 0 or self.position_tolerance_steps <= 0:
+            raise ValueError("max_command_rate_hz and position_tolerance_steps must be positive")
+
+
+def check_measurement(speed_rpm: float, torque_ftlb: float, actuator_volts: float, limits: SafetyLimits,
+                      guard_limit_switch: bool = True):
+    """Return ``(exception class, reason)`` for a reading that must stop the cell, else None."""
+    for name, v in (("speed", speed_rpm), ("torque", torque_ftlb), ("actuator position", actuator_volts)):
+        if not math.isfinite(v):
+            return MeasurementTrip, f"{name} measurement is {v!r} (not a number)"
+    if not limits.speed_min_rpm <= speed_rpm <= limits.speed_max_rpm:
+        return MeasurementTrip, (f"implausible speed {speed_rpm:.1f} rpm (allowed "
+                                 f"{limits.speed_min_rpm:.0f}..{limits.speed_max_rpm:.0f})")
+    if not limits.torque_min_ftlb <= torque_ftlb <= limits.torque_max_ftlb:
+        return MeasurementTrip, (f"implausible torque {torque_ftlb:.1f} ft-lb (allowed "
+                                 f"{limits.torque_min_ftlb:.0f}..{limits.torque_max_ftlb:.0f}; converter rail?)")
+    if guard_limit_switch and not limits.limit_low_v <= actuator_volts <= limits.limit_high_v:
+        return LimitSwitchTrip, (f"limit switch: actuator position {actuator_volts:.3f} V outside "
+                                 f"{limits.limit_low_v:.2f}..{limits.limit_high_v:.2f} V")
+    return None
+
+
+class HangWatchdog:
+    """Wall-clock watchdog thread: calls ``on_timeout(reason)`` if not kicked in time.
+
+    Used for a control loop that hangs altogether (a blocked call); missed deadlines of a
+    running loop are detected by ``TestCell.wait_next`` itself.
+    """
+
+    def __init__(self, timeout_s: float, on_timeout, poll_s: float | None = None):
+        if not timeout_s > 0:
+            raise ValueError(f"watchdog timeout must be positive, got {timeout_s!r}")
+        self.timeout_s = float(timeout_s)
+        self.on_timeout = on_timeout
+        self.poll_s = poll_s or min(0.05, timeout_s / 4)
+        self._last = time.monotonic()
+        self._stop = threading.Event()
+        self.fired = False
+        self._thread = threading.Thread(target=self._run, name="tuken-watchdog", daemon=True)
+
+    def start(self):
+        self._last = time.monotonic()
+        self._thread.start()
+        return self
+
+    def kick(self):
+        self._last = time.monotonic()
+
+    def stop(self):
+        self._stop.set()
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join(timeout=1.0)
+
+    def _run(self):
+        while not self._stop.wait(self.poll_s):
+            idle = time.monotonic() - self._last
+            if idle > self.timeout_s:
+                self.fired = True
+                try:
+                    self.on_timeout(f"watchdog: control loop silent for {idle:.2f} s (limit {self.timeout_s:.2f} s)")
+                finally:
+                    return

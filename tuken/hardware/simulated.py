@@ -1,0 +1,108 @@
+"""The simulated test cell: :class:`TestCell` on :class:`tuken.plant.EngineDynoPlant`.
+
+:class:`SimulatedTestCell` drives the plant directly (fast path); :func:`emulated_test_cell`
+puts the real serial driver between the cell and the plant, through the actuator
+emulator on a pseudo-terminal (hardware-in-the-loop without hardware).
+"""
+from __future__ import annotations
+
+import threading
+
+from tuken.plant.engine import EngineDynoPlant, PlantParameters
+from .actuator import SerialActuator, SimulatedActuator
+from .cell import SimulatedClock, TestCell
+from .daq import SimulatedDAQ
+from .emulator import ActuatorEmulator, Faults
+from .safety import SafetyLimits
+
+__all__ = ["SimulatedTestCell", "emulated_test_cell"]
+
+
+class SimulatedTestCell(TestCell):
+    """The simulated engine-dynamometer cell behind the :class:`TestCell` interface.
+
+    Parameters
+    ----------
+    prefilter_rad_s : torque prefilter (1.45 default; 6.5 for Section 6.6).
+    turbocharged : False removes the turbocharger (Section 6.6).
+    seed : noise seed (deterministic given the seed).
+    params : :class:`~tuken.plant.PlantParameters` (default: the shipped calibration) --
+        a different engine is ``params=load_calibrated().replace(...)``.
+    journal : path or :class:`~tuken.hardware.Journal` (None: no journal).
+    speedup : None = as fast as possible; k = paced at k times real time.
+    serial_small_command_loss : probability that a command with ``|n| <= 5`` is lost
+        (the serial-line fault of Section 5.6; True means 0.5).
+    prefilter : alias of ``prefilter_rad_s``.
+    noise : False for noise-free measurements.
+    Other keywords go to :class:`TestCell` (``limits``, ``small_command_policy``,
+    ``hang_timeout_s``, ``check_position``).
+
+    The plant starts at rest (speed 0, rack closed, reference 0); :meth:`startup`
+    brings it to idle.
+    """
+
+    def __init__(self, prefilter_rad_s: float = 1.45, turbocharged: bool = True, seed: int | None = 0,
+                 params: PlantParameters | None = None, journal=None, speedup: float | None = None,
+                 serial_small_command_loss: float = 0.0, prefilter: float | None = None, noise: bool = True,
+                 limits: SafetyLimits | None = None, **kw):
+        if prefilter is not None:
+            prefilter_rad_s = prefilter
+        loss = 0.5 if serial_small_command_loss is True else float(serial_small_command_loss)
+        if not 0.0 <= loss <= 1.0:
+            raise ValueError(f"serial_small_command_loss must lie in [0, 1], got {serial_small_command_loss!r}")
+        self.plant = EngineDynoPlant(params, prefilter_rad_s=prefilter_rad_s, turbocharged=turbocharged,
+                                     seed=seed, noise=noise, lose_small=loss)
+        lim = limits or SafetyLimits()
+        clock = SimulatedClock(self.plant, speedup=speedup)
+        act = SimulatedActuator(self.plant, max_rate_hz=lim.max_command_rate_hz, rate_tolerance_s=lim.rate_tolerance_s)
+        kw.setdefault("check_position", loss == 0.0)
+        super().__init__(SimulatedDAQ(self.plant), act, clock, journal=journal, limits=lim,
+                         v_zero=self.plant.params.act_v_zero, **kw)
+        self.seed = seed
+
+    def describe(self) -> dict:
+        d = super().describe()
+        d.update({"cell": "SimulatedTestCell", "prefilter_rad_s": self.plant.prefilter_rad_s,
+                  "turbocharged": self.plant.turbocharged, "seed": self.seed})
+        return d
+
+
+class _EmulatedCell(TestCell):
+    def __init__(self, plant, emulator, actuator, clock, lock, **kw):
+        super().__init__(SimulatedDAQ(plant, lock), actuator, clock, lock=lock, v_zero=plant.params.act_v_zero, **kw)
+        self.plant = plant
+        self.emulator = emulator
+
+    def close(self) -> None:
+        try:
+            super().close()
+        finally:
+            self.emulator.close()
+
+    def describe(self) -> dict:
+        d = super().describe()
+        d.update({"cell": "emulated", "port": self.emulator.port})
+        return d
+
+
+def emulated_test_cell(faults: Faults | None = None, prefilter_rad_s: float = 1.45, turbocharged: bool = True,
+                       seed: int | None = 0, params: PlantParameters | None = None, timeout: float = 0.5,
+                       journal=None, speedup: float | None = None, **kw) -> TestCell:
+    """A :class:`TestCell` whose actuator is the real :class:`SerialActuator` over a pty.
+
+    The emulator (:class:`~tuken.hardware.emulator.ActuatorEmulator`) serves the plant's
+    actuator on a pseudo-terminal; ``faults`` injects serial faults.  Closing the cell
+    closes the port and the emulator.
+    """
+    lock = threading.RLock()
+    plant = EngineDynoPlant(params, prefilter_rad_s=prefilter_rad_s, turbocharged=turbocharged, seed=seed)
+    emu = ActuatorEmulator(plant, faults=faults, lock=lock, seed=0 if seed is None else seed)
+    clock = SimulatedClock(plant, lock=lock, speedup=speedup)
+    lim = kw.get("limits") or SafetyLimits()
+    try:
+        act = SerialActuator(emu.port, timeout=timeout, clock=clock.now, max_rate_hz=lim.max_command_rate_hz,
+                             rate_tolerance_s=lim.rate_tolerance_s)
+    except Exception:
+        emu.close()
+        raise
+    return _EmulatedCell(plant, emu, act, clock, lock, journal=journal, **kw)

@@ -1,0 +1,458 @@
+"""The engine-dynamometer plant of Fig 3.2: parameters, one fixed-rate step, vector runs.
+
+:class:`PlantParameters` holds every physical parameter with its unit; the defaults are
+the calibrated values shipped in ``tuken/data/cell_calibrated.json`` when that file is
+present (see :mod:`tuken.plant.calibrate`), else the plausible starting values below.
+
+:class:`EngineDynoPlant` advances all blocks of :mod:`tuken.plant.blocks` by one 50 Hz
+base period per :meth:`~EngineDynoPlant.step`.  Inputs: relative actuator commands,
+slew/stop commands and the speed-reference count; outputs: the three converter counts
+(speed, torque, actuator position) that a data-acquisition board would read, and the
+true internal signals for analysis.
+
+Signal flow within one period (Fig 3.2): actuator -> governor (Eqs 3.1-3.4, with the
+speed of the start of the period) -> fuel -> firing delay (Eq 3.5) -> combustion (Eq
+3.6, full-load curve, turbo lag) -> inertia, friction and dynamometer controller (Eqs
+3.7-3.9) -> load cell, prefilter, noise, 12-bit converter.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field, fields, replace
+from importlib import resources
+
+import numpy as np
+
+from .blocks import (STEPS_PER_VOLT, Combustion, FiringDelay, Governor, InertiaDyno, Prefilter,
+                     StepMotorActuator, speed_from_reference_count, speed_reference_count, volts_from_speed,
+                     volts_from_torque, volts_to_counts)
+
+__all__ = ["PlantParameters", "EngineDynoPlant", "OpenLoopRun", "load_calibrated", "DT"]
+
+#: base period of the simulator (s): the 50 Hz rate of the identification tests
+DT = 0.02
+
+#: full-load (maximum) torque curve of the turbocharged engine, (rpm, ft-lb): Table 3.1
+#: gives 230 ft-lb at 1500 rpm and 78 BHP (186 ft-lb at 2200 rpm); other points plausible.
+FULL_LOAD_RPM = (600.0, 900.0, 1200.0, 1500.0, 1800.0, 2200.0, 2400.0, 2600.0)
+FULL_LOAD_FTLB = (120.0, 180.0, 215.0, 230.0, 222.0, 186.0, 120.0, 0.0)
+
+
+@dataclass(frozen=True)
+class PlantParameters:
+    """Physical parameters of the simulated John Deere 4276T / GE TLC-2544 test cell.
+
+    Units are in each name's suffix.  Actuator (Section 3.1, listings): ``act_latency_s``
+    microprocessor latency; ``act_v_zero`` sensor voltage at lever position 0 (rack
+    closed); ``act_steps_per_in`` (1/8 in = 100 steps, Section 6.1); ``act_max_speed_in_s``
+    (15 in/s, Table 3.1); ``act_slew_steps_s`` speed of the ``M+5``/``M-5`` slew.
+    Governor (Eqs 3.1-3.4): flyweight mass ``gov_m_kg``, radius ``gov_r0_m`` and its growth
+    with valve travel ``gov_lam`` (m/m), drive ratio ``gov_gear``, effective mass
+    ``gov_me_kg``, viscous friction ``gov_beta_ns_m``, spring ``gov_k_n_m``, lever constant
+    ``gov_kl_n_in``, metering piston area ``gov_area_m2``, transfer-pump constant
+    ``gov_kt_pa_s`` (Pa per rad/s), preload ``gov_f0_n``, metering constant
+    ``gov_km_mm3_m`` (mm^3/stroke per m), valve travel ``gov_x_max_m``.
+    Combustion (Eqs 3.5-3.6): ``ke_ftlb_mm3`` torque per mm^3/stroke, ``firing_delay_scale``
+    (1 = Eq 3.5), ``injection_lag_s``, turbocharger ``turbo_fraction`` and ``turbo_tau_s``,
+    ``na_full_load_factor`` (full load without turbocharger).  Inertia and friction (Eqs
+    3.7-3.8): ``inertia_slugft2`` (5.248 slug-ft^2 = 7.12 kg m^2 from the listing's
+    0.2748081), ``friction_b_ftlb_rpm``, ``friction_t0_ftlb``.  Dynamometer controller (Eq
+    3.9): ``dyno_kp_ftlb_rpm``, ``dyno_ki_ftlb_rpms``, ``dyno_tau_c_s`` (current loop),
+    ``dyno_tau_r_s`` (reference lag), ``dyno_ref_delay_s`` (dead time of the controller's
+    reference input).  Measurement: ``torque_noise_ftlb_rthz`` load-cell
+    noise density, ``combustion_noise_ftlb`` cycle-to-cycle torque variation (std),
+    ``combustion_noise_tau_s``, ``speed_noise_rpm``.
+    """
+
+    act_latency_s: float = 0.10
+    act_v_zero: float = 4.40
+    act_steps_per_in: float = 800.0
+    act_max_speed_in_s: float = 15.0
+    act_slew_steps_s: float = 25.0
+    gov_m_kg: float = 0.40
+    gov_r0_m: float = 0.030
+    gov_lam: float = 0.05
+    gov_gear: float = 0.5
+    gov_me_kg: float = 2.0
+    gov_beta_ns_m: float = 90.0
+    gov_k_n_m: float = 2000.0
+    gov_kl_n_in: float = 96.0
+    gov_area_m2: float = 1.0e-5
+    gov_kt_pa_s: float = 4800.0
+    gov_f0_n: float = 24.6
+    gov_km_mm3_m: float = 9300.0
+    gov_x_max_m: float = 0.015
+    ke_ftlb_mm3: float = 2.3
+    firing_delay_scale: float = 1.0
+    injection_lag_s: float = 0.01
+    turbo_fraction: float = 0.10
+    turbo_tau_s: float = 1.0
+    na_full_load_factor: float = 0.85
+    inertia_slugft2: float = 5.248
+    friction_b_ftlb_rpm: float = 0.015
+    friction_t0_ftlb: float = 15.0
+    dyno_kp_ftlb_rpm: float = 3.0
+    dyno_ki_ftlb_rpms: float = 12.0
+    dyno_tau_c_s: float = 0.05
+    dyno_tau_r_s: float = 0.3
+    dyno_ref_delay_s: float = 0.0
+    torque_noise_ftlb_rthz: float = 1.5
+    combustion_noise_ftlb: float = 1.0
+    combustion_noise_tau_s: float = 0.1
+    speed_noise_rpm: float = 1.0
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"plant parameter {f.name} must be a finite number, got {v!r}")
+        positive = ("act_steps_per_in", "act_max_speed_in_s", "act_slew_steps_s", "gov_m_kg", "gov_r0_m",
+                    "gov_gear", "gov_me_kg", "gov_beta_ns_m", "gov_k_n_m", "gov_kl_n_in", "gov_km_mm3_m",
+                    "gov_x_max_m", "ke_ftlb_mm3", "turbo_tau_s", "inertia_slugft2", "dyno_kp_ftlb_rpm",
+                    "dyno_ki_ftlb_rpms", "dyno_tau_c_s", "dyno_tau_r_s", "combustion_noise_tau_s")
+        for name in positive:
+            if getattr(self, name) <= 0:
+                raise ValueError(f"plant parameter {name} must be positive, got {getattr(self, name)!r}")
+        for name in ("act_latency_s", "injection_lag_s", "dyno_ref_delay_s", "firing_delay_scale", "torque_noise_ftlb_rthz",
+                     "combustion_noise_ftlb", "speed_noise_rpm", "friction_b_ftlb_rpm", "friction_t0_ftlb",
+                     "gov_lam", "gov_area_m2", "gov_kt_pa_s"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"plant parameter {name} must be >= 0, got {getattr(self, name)!r}")
+        if not 0 <= self.turbo_fraction < 1 or not 0 < self.na_full_load_factor <= 1:
+            raise ValueError("turbo_fraction must lie in [0, 1) and na_full_load_factor in (0, 1]")
+        # the governor must stay statically stable up to 3200 rpm
+        wg = self.gov_gear * 3200 * 2 * math.pi / 60
+        if self.gov_k_n_m - self.gov_m_kg * self.gov_lam * wg * wg <= 0:
+            raise ValueError("governor effective stiffness K - m*lam*w_g^2 must stay positive up to 3200 rpm")
+
+    def replace(self, **changes) -> "PlantParameters":
+        """A copy with some parameters changed (a different engine)."""
+        return replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "PlantParameters":
+        names = {f.name for f in fields(cls)}
+        unknown = set(d) - names
+        if unknown:
+            raise ValueError(f"unknown plant parameters: {sorted(unknown)}")
+        return cls(**{k: float(v) for k, v in d.items()})
+
+
+def load_calibrated() -> PlantParameters:
+    """The calibrated parameters shipped in ``tuken/data/cell_calibrated.json``.
+
+    Falls back to the uncalibrated defaults of :class:`PlantParameters` if the file is
+    missing (documented fallback; :mod:`tuken.plant.calibrate` writes it).
+    """
+    try:
+        text = resources.files("tuken.data").joinpath("cell_calibrated.json").read_text()
+    except (FileNotFoundError, ModuleNotFoundError):
+        return PlantParameters()
+    return PlantParameters.from_dict(json.loads(text)["parameters"])
+
+
+@dataclass(frozen=True, eq=False)
+class OpenLoopRun:
+    """Result of :meth:`EngineDynoPlant.simulate_open_loop` (one row per 50 Hz period).
+
+    ``time_s``; measured ``speed_rpm``, ``torque_ftlb``, ``actuator_volts`` (through the
+    converter); true ``load_torque_ftlb``, ``engine_torque_ftlb``, ``true_speed_rpm``,
+    ``fuel_mm3``, ``actuator_steps``.
+    """
+
+    time_s: np.ndarray
+    speed_rpm: np.ndarray
+    torque_ftlb: np.ndarray
+    actuator_volts: np.ndarray
+    load_torque_ftlb: np.ndarray
+    engine_torque_ftlb: np.ndarray
+    true_speed_rpm: np.ndarray
+    fuel_mm3: np.ndarray
+    actuator_steps: np.ndarray
+
+    def plot(self):
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(3, 1, sharex=True, figsize=(8, 6))
+        ax[0].plot(self.time_s, self.speed_rpm)
+        ax[0].set_ylabel("speed (rpm)")
+        ax[1].plot(self.time_s, self.torque_ftlb, label="measured")
+        ax[1].plot(self.time_s, self.load_torque_ftlb, label="true load")
+        ax[1].set_ylabel("torque (ft-lb)")
+        ax[1].legend()
+        ax[2].plot(self.time_s, self.actuator_volts)
+        ax[2].set_ylabel("actuator (V)")
+        ax[2].set_xlabel("time (s)")
+        fig.tight_layout()
+        return fig
+
+
+class EngineDynoPlant:
+    """The simulated engine and dynamometer (Fig 3.2), advanced at the 50 Hz base rate.
+
+    Parameters
+    ----------
+    params : :class:`PlantParameters` (default: the shipped calibration).
+    prefilter_rad_s : torque prefilter bandwidth (1.45, 6.5, 200 or 2000 rad/s, Section
+        5.6; any positive value is accepted).
+    turbocharged : False removes the turbocharger (Section 6.6).
+    seed : seed of the noise generator (``numpy.random.default_rng``).
+    noise : False makes all measurements noise-free (converter quantisation remains).
+
+    Time ``t`` is the end of the last completed period.  Commands are timestamped with
+    the current ``t`` and act after the actuator latency.
+    """
+
+    _CHUNK = 4096
+
+    def __init__(self, params: PlantParameters | None = None, prefilter_rad_s: float = 1.45,
+                 turbocharged: bool = True, seed: int | None = 0, noise: bool = True, lose_small: float = 0.0):
+        p = load_calibrated() if params is None else params
+        if not isinstance(p, PlantParameters):
+            raise TypeError(f"params must be PlantParameters, got {type(p).__name__}")
+        self.params = p
+        self.dt = DT
+        self.prefilter_rad_s = float(prefilter_rad_s)
+        self.turbocharged = bool(turbocharged)
+        self.seed = seed
+        self.noise = bool(noise)
+        self.rng = np.random.default_rng(seed)
+        self.actuator = StepMotorActuator(
+            DT, latency_s=p.act_latency_s, v_zero=p.act_v_zero,
+            max_speed_steps_s=p.act_max_speed_in_s * p.act_steps_per_in, slew_speed_steps_s=p.act_slew_steps_s,
+            lose_small=lose_small, rng=np.random.default_rng(None if seed is None else seed + 7919))
+        self.governor = Governor(DT, m_kg=p.gov_m_kg, r0_m=p.gov_r0_m, lam=p.gov_lam, gear=p.gov_gear,
+                                 me_kg=p.gov_me_kg, beta_ns_m=p.gov_beta_ns_m, k_n_m=p.gov_k_n_m,
+                                 kl_n_in=p.gov_kl_n_in, area_m2=p.gov_area_m2, kt_pa_s=p.gov_kt_pa_s,
+                                 f0_n=p.gov_f0_n, km_mm3_m=p.gov_km_mm3_m, x_max_m=p.gov_x_max_m)
+        self.delay = FiringDelay(DT, extra_s=p.injection_lag_s, scale=p.firing_delay_scale)
+        self.combustion = Combustion(DT, p.ke_ftlb_mm3, p.turbo_fraction, p.turbo_tau_s, turbocharged)
+        self.dyno = InertiaDyno(DT, inertia_slugft2=p.inertia_slugft2, b_ftlb_rpm=p.friction_b_ftlb_rpm,
+                                tf0_ftlb=p.friction_t0_ftlb, kp_ftlb_rpm=p.dyno_kp_ftlb_rpm,
+                                ki_ftlb_rpms=p.dyno_ki_ftlb_rpms, tau_c_s=p.dyno_tau_c_s, tau_r_s=p.dyno_tau_r_s)
+        self.prefilter = Prefilter(DT, self.prefilter_rad_s, p.torque_noise_ftlb_rthz if noise else 0.0)
+        fl = np.asarray(FULL_LOAD_FTLB) * (1.0 if turbocharged else p.na_full_load_factor)
+        self._fl_rpm = FULL_LOAD_RPM
+        self._fl_q = tuple(float(v) for v in (fl + p.friction_t0_ftlb + p.friction_b_ftlb_rpm * np.asarray(FULL_LOAD_RPM))
+                           / p.ke_ftlb_mm3)
+        self._cn_a = math.exp(-DT / p.combustion_noise_tau_s)
+        self._cn_g = (p.combustion_noise_ftlb if noise else 0.0) * math.sqrt(1 - self._cn_a ** 2)
+        self._cn = 0.0
+        self._noise_buf: list = []
+        self._noise_i = 0
+        self.t = 0.0
+        self.ref_count = 0
+        self.wset = 0.0
+        d_ref = p.dyno_ref_delay_s / DT
+        self._ref_n = int(d_ref)
+        self._ref_frac = d_ref - self._ref_n
+        self._ref_on = p.dyno_ref_delay_s > 0
+        self._ref_buf = [0.0] * (self._ref_n + 2)
+        self._ref_i = 0
+        self.te = 0.0
+        self.q = 0.0
+        self.torque_override = None     # fault injection: a value (e.g. nan) replaces the load-cell reading
+        self.tq_meas = 0.0
+        self._update_outputs()
+
+    # ------------------------------------------------------------------ helpers
+    def _normal(self) -> float:
+        if self._noise_i >= len(self._noise_buf):
+            self._noise_buf = self.rng.standard_normal(self._CHUNK).tolist()
+            self._noise_i = 0
+        v = self._noise_buf[self._noise_i]
+        self._noise_i += 1
+        return v
+
+    def full_load_fuel(self, rpm: float) -> float:
+        """Largest fuel per stroke (mm^3) the full-load stop allows at a speed."""
+        xs, ys = self._fl_rpm, self._fl_q
+        if rpm <= xs[0]:
+            return ys[0]
+        for i in range(1, len(xs)):
+            if rpm <= xs[i]:
+                f = (rpm - xs[i - 1]) / (xs[i] - xs[i - 1])
+                return ys[i - 1] + f * (ys[i] - ys[i - 1])
+        return ys[-1]
+
+    def lever_in(self, steps: float | None = None) -> float:
+        """Throttle (speed-lever) position in inches for an actuator position in steps."""
+        s = self.actuator.steps if steps is None else steps
+        return s / self.params.act_steps_per_in
+
+    def _update_outputs(self) -> None:
+        d = self.dyno
+        torque_v = volts_from_torque(self.tq_meas if self.torque_override is None else self.torque_override)
+        sp = d.w + (self.params.speed_noise_rpm * self._normal() if self.noise and self.params.speed_noise_rpm else 0.0)
+        self.counts = (volts_to_counts(volts_from_speed(sp)), volts_to_counts(torque_v),
+                       volts_to_counts(self.actuator.volts))
+
+    # ------------------------------------------------------------------ inputs
+    def command_steps(self, n: int) -> bool:
+        """Relative actuator command (steps, + opens); returns False if the actuator lost it."""
+        return self.actuator.command(int(n), self.t)
+
+    def slew(self, direction: int) -> None:
+        self.actuator.slew(direction, self.t)
+
+    def stop_actuator(self) -> None:
+        self.actuator.stop(self.t)
+
+    def write_speed_count(self, count: int) -> None:
+        """The analog output to the dynamometer controller (0..4095 counts)."""
+        c = int(count)
+        if not 0 <= c <= 4095:
+            raise ValueError(f"speed-reference count must lie in 0..4095, got {count!r}")
+        self.ref_count = c
+        self.wset = speed_from_reference_count(c)
+
+    def set_speed_reference(self, rpm: float) -> None:
+        self.write_speed_count(speed_reference_count(rpm))
+
+    # ------------------------------------------------------------------ dynamics
+    def step(self) -> None:
+        """Advance one 50 Hz base period."""
+        t = self.t
+        act = self.actuator
+        act.update(t)
+        d = self.dyno
+        w = d.w
+        x = self.governor.update(w, act.steps / self.params.act_steps_per_in)
+        q = self.governor.fuel(x)
+        qmax = self.full_load_fuel(w)
+        if q > qmax:
+            q = qmax
+        elif q < 0.0:
+            q = 0.0
+        if w < 50.0:
+            q = 0.0                       # not running: no injection below cranking speed
+        self.q = q
+        qd = self.delay.update(q, w)
+        te = self.combustion.update(qd)
+        if self.noise and self._cn_g:
+            self._cn = self._cn_a * self._cn + self._cn_g * self._normal()
+            te += self._cn
+        self.te = te
+        if self._ref_on:             # dead time of the controller's reference input (fractional)
+            buf = self._ref_buf
+            nb = len(buf)
+            self._ref_i = (self._ref_i + 1) % nb
+            buf[self._ref_i] = self.wset
+            a = buf[(self._ref_i - self._ref_n) % nb]
+            wdel = a + self._ref_frac * (buf[(self._ref_i - self._ref_n - 1) % nb] - a)
+        else:
+            wdel = self.wset
+        d.update(te, wdel)
+        self.tq_meas = self.prefilter.update(d.tl, self._normal() if self.noise else 0.0)
+        self.t = t + self.dt
+        self._update_outputs()
+
+    def advance(self, seconds: float) -> None:
+        """Advance by a whole number of base periods (rounded up; at least zero)."""
+        n = int(math.ceil(seconds / self.dt - 1e-9))
+        for _ in range(max(n, 0)):
+            self.step()
+
+    # ------------------------------------------------------------------ operating points
+    def steady_torque(self, rpm: float, steps: float) -> float:
+        """Steady load torque (ft-lb) at a held speed and actuator position (static model)."""
+        g = self.governor
+        x = g.static_x(rpm, steps / self.params.act_steps_per_in)
+        q = min(max(g.fuel(x), 0.0), self.full_load_fuel(rpm))
+        return self.params.ke_ftlb_mm3 * q - self.dyno.friction(rpm)
+
+    def trim(self, rpm: float, torque_ftlb: float = 0.0) -> float:
+        """Put the plant in steady state at a speed and load torque; returns actuator steps.
+
+        The actuator position is found by bisection on the static model and all states
+        (governor, delay line, turbo, dynamometer integral, prefilter) are set to the
+        equilibrium; the speed reference is set to ``rpm`` (through the output count).
+        Raises ValueError if the torque is not reachable at that speed.
+        """
+        self.set_speed_reference(rpm)
+        rpm = self.wset
+        act = self.actuator
+        lo, hi = act.min_steps, act.max_steps
+        tlo, thi = self.steady_torque(rpm, lo), self.steady_torque(rpm, hi)
+        if not tlo <= torque_ftlb <= thi:
+            raise ValueError(f"load torque {torque_ftlb} ft-lb is not reachable at {rpm:.0f} rpm "
+                             f"(range {tlo:.1f}..{thi:.1f})")
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if self.steady_torque(rpm, mid) < torque_ftlb:
+                lo = mid
+            else:
+                hi = mid
+        steps = 0.5 * (lo + hi)
+        act.steps = act.target = steps
+        act.queue.clear()
+        act.slewing = 0
+        g = self.governor
+        g.x = g.static_x(rpm, steps / self.params.act_steps_per_in)
+        g.v = 0.0
+        q = min(max(g.fuel(g.x), 0.0), self.full_load_fuel(rpm))
+        self.q = q
+        self.delay.reset(q)
+        self.combustion.reset(q)
+        te = self.params.ke_ftlb_mm3 * q
+        self.te = te
+        tl = te - self.dyno.friction(rpm)
+        self.dyno.set_state(rpm, rpm, tl)
+        self._ref_buf = [rpm] * (self._ref_n + 2)
+        self.prefilter.reset(tl)
+        self.tq_meas = tl
+        self._update_outputs()
+        return steps
+
+    # ------------------------------------------------------------------ vectorised path
+    def simulate_open_loop(self, commands, speed_ref_rpm) -> OpenLoopRun:
+        """Run open loop: ``commands[k]`` relative steps and ``speed_ref_rpm[k]`` at period k.
+
+        Both are sequences of equal length (one entry per 50 Hz period; a scalar speed
+        reference is broadcast).  The command of period k is issued at the start of the
+        period; outputs are those at the end of it.  This is the fast path for long runs:
+        one tight loop, no per-sample Python objects.
+        """
+        cmd = np.asarray(commands, dtype=float).ravel()
+        ref = np.broadcast_to(np.asarray(speed_ref_rpm, dtype=float), cmd.shape).ravel()
+        if not np.all(np.isfinite(cmd)) or not np.all(np.isfinite(ref)):
+            raise ValueError("commands and speed references must be finite")
+        n = cmd.size
+        out = np.empty((9, n))
+        cmd_l = cmd.astype(int).tolist()
+        ref_c = [speed_reference_count(r) for r in ref.tolist()]
+        step = self.step
+        act = self.actuator
+        d = self.dyno
+        last_c = None
+        for k in range(n):
+            c = cmd_l[k]
+            if c:
+                act.command(c, self.t)
+            rc = ref_c[k]
+            if rc != last_c:
+                self.write_speed_count(rc)
+                last_c = rc
+            step()
+            cs = self.counts
+            out[0, k] = self.t
+            out[1, k] = cs[0]
+            out[2, k] = cs[1]
+            out[3, k] = cs[2]
+            out[4, k] = d.tl
+            out[5, k] = self.te
+            out[6, k] = d.w
+            out[7, k] = self.q
+            out[8, k] = act.steps
+        from .blocks import speed_from_volts, torque_from_volts
+        v = lambda c: 10.0 * c / 4095.0 - 5.0   # noqa: E731
+        return OpenLoopRun(out[0], speed_from_volts(v(out[1])), torque_from_volts(v(out[2])), v(out[3]),
+                           out[4], out[5], out[6], out[7], out[8])
+
+    def describe(self) -> dict:
+        return {"cell": "EngineDynoPlant", "prefilter_rad_s": self.prefilter_rad_s,
+                "turbocharged": self.turbocharged, "seed": self.seed, "noise": self.noise,
+                "parameters": self.params.as_dict()}
