@@ -10,3 +10,6 @@ parts:
   - caption: Appendices
     chapters:
       - file: notebooks/appendix_a_regressions
+  - caption: Reproduction
+    chapters:
+      - file: notebooks/scorecard

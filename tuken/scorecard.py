@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Iterable, Sequence
 
-__all__ = ["Comparison", "ComparisonTable", "STATUSES"]
+__all__ = ["Comparison", "ComparisonTable", "Scorecard", "STATUSES"]
 
 STATUSES = ("reproduced", "partly", "not reproduced")
 
@@ -154,3 +154,53 @@ class ComparisonTable:
 
     def __str__(self) -> str:
         return self.title + "\n" + self.to_markdown()
+
+
+@dataclass(frozen=True)
+class Scorecard:
+    """All comparison groups of the book, with per-group and overall counts."""
+
+    groups: dict
+
+    @classmethod
+    def collect(cls, modules=None) -> "Scorecard":
+        from .reproduce import MODULES, all_tables
+        return cls(all_tables(modules or MODULES))
+
+    def counts(self) -> dict[str, int]:
+        out = {s: 0 for s in STATUSES}
+        for t in self.groups.values():
+            for s, n in t.counts().items():
+                out[s] += n
+        return out
+
+    def rows(self) -> list[tuple[str, str, int, int, int]]:
+        out = []
+        for name, t in self.groups.items():
+            c = t.counts()
+            out.append((name, t.title, c["reproduced"], c["partly"], c["not reproduced"]))
+        return out
+
+    def to_markdown(self) -> str:
+        lines = ["| group | what | reproduced | partly | not reproduced |", "|---|---|---|---|---|"]
+        for name, title, a, b, c in self.rows():
+            lines.append(f"| {name} | {title} | {a} | {b} | {c} |")
+        tot = self.counts()
+        lines.append(f"| **all** | | **{tot['reproduced']}** | **{tot['partly']}** | **{tot['not reproduced']}** |")
+        return "\n".join(lines)
+
+    def _repr_html_(self) -> str:
+        body = "".join(
+            f"<tr><td>{html.escape(n)}</td><td>{html.escape(t)}</td><td style='text-align:right'>{a}</td>"
+            f"<td style='text-align:right'>{b}</td><td style='text-align:right'>{c}</td></tr>"
+            for n, t, a, b, c in self.rows())
+        tot = self.counts()
+        body += (f"<tr><td><b>all</b></td><td></td><td style='text-align:right'><b>{tot['reproduced']}</b></td>"
+                 f"<td style='text-align:right'><b>{tot['partly']}</b></td>"
+                 f"<td style='text-align:right'><b>{tot['not reproduced']}</b></td></tr>")
+        return ("<table class='table table-striped'><thead><tr><th>group</th><th>what</th><th>reproduced</th>"
+                f"<th>partly</th><th>not reproduced</th></tr></thead><tbody>{body}</tbody></table>")
+
+    def not_reproduced(self) -> ComparisonTable:
+        rows = [r for t in self.groups.values() for r in t if r.status != "reproduced"]
+        return ComparisonTable("Items not (fully) reproduced", tuple(rows))
