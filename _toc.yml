@@ -10,6 +10,8 @@ parts:
   - caption: Appendices
     chapters:
       - file: notebooks/appendix_a_regressions
+      - file: book/appendix_c_fortran_map
   - caption: Reproduction
     chapters:
       - file: notebooks/scorecard
+      - file: notebooks/errata

@@ -11,8 +11,9 @@ import importlib
 
 from ..scorecard import ComparisonTable
 
-#: modules that contribute comparison groups; each exposes ``TABLES``: name -> function
-MODULES = ("tuken.reproduce.ch4", "tuken.reproduce.sec5_1", "tuken.reproduce.ch5")
+#: modules that contribute comparison groups; each exposes ``TABLES``: name -> function, and may
+#: expose ``SCORECARD`` (a subset of the names) when some of its tables are evidence, not reproductions
+MODULES = ("tuken.reproduce.ch4", "tuken.reproduce.sec5_1", "tuken.reproduce.ch5", "tuken.reproduce.errata")
 
 
 def all_tables(modules=MODULES) -> dict[str, ComparisonTable]:
@@ -20,6 +21,7 @@ def all_tables(modules=MODULES) -> dict[str, ComparisonTable]:
     out = {}
     for modname in modules:
         mod = importlib.import_module(modname)
-        for name, fn in mod.TABLES.items():
-            out[name] = fn()
+        names = getattr(mod, "SCORECARD", tuple(mod.TABLES))
+        for name in names:
+            out[name] = mod.TABLES[name]()
     return out
