@@ -107,7 +107,7 @@ def check_page(browser: str, page: Path, shots: Path, html_dir: Path) -> list[st
     visible = data["text"]
     if len(visible.strip()) < 200:
         problems.append(f"page is nearly blank ({len(visible.strip())} characters of text)")
-    for pattern in (r"\\\(", r"\\\[", r"\$\$", r"\\frac", r"\\begin\{"):
+    for pattern in (r"\\\(", r"\\\[", r"\$\$", r"\\frac", r"\\begin\{", r"\$[^$\n]{0,80}\\[a-zA-Z]+"):
         hit = re.search(pattern, visible)
         if hit:
             ctx = visible[max(0, hit.start() - 40): hit.end() + 40].replace("\n", " ")

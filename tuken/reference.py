@@ -70,7 +70,7 @@ __all__ = [
 SEED_LINES = 4914
 
 KINDS = ("table", "equation", "claim")
-COLUMN_TYPES = ("number", "string", "bool", "number[]", "complex[]", "term[]")
+COLUMN_TYPES = ("number", "string", "latex", "bool", "number[]", "complex[]", "term[]")
 _REQUIRED = ("id", "kind", "title", "section", "source_lines", "columns", "rows", "notes")
 _COLUMN_KEYS = {"name", "unit", "type", "scale", "label"}
 
@@ -228,20 +228,31 @@ class PrintedTable:
 
     def _repr_html_(self) -> str:
         esc = html.escape
+
+        def cell(v, c):
+            text = esc(_fmt(v, c))
+            # LaTeX columns are typeset by MathJax in the book: delimit them as inline math
+            return f"\\({text}\\)" if c.type == "latex" and v is not None else _inline_math(text)
+
         head = "".join(f"<th>{esc(c.heading)}</th>" for c in self.columns)
         body = "".join(
-            "<tr>" + "".join(f"<td>{esc(_fmt(v, c))}</td>" for v, c in zip(row, self.columns)) + "</tr>"
+            "<tr>" + "".join(f"<td>{cell(v, c)}</td>" for v, c in zip(row, self.columns)) + "</tr>"
             for row in self.rows
         )
         notes = "".join(f"<li>{esc(n)}</li>" for n in self.notes)
         return (
             f'<table class="tuken-printed">'
-            f"<caption>{esc(self.label)}: {esc(self.title)} "
+            f"<caption>{esc(self.label)}: {_inline_math(esc(self.title))} "
             f"<small>(printed; Sec {esc(self.section)}, lines {self.source_lines[0]}-"
             f"{self.source_lines[1]})</small></caption>"
             f"<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
             + (f"<ul class='tuken-printed-notes'>{notes}</ul>" if notes else "")
         )
+
+
+def _inline_math(text: str) -> str:
+    """``$...$`` spans of a printed title or cell as ``\\(...\\)`` (the delimiters MathJax 3 uses here)."""
+    return re.sub(r"\$([^$]+)\$", r"\\(\1\\)", text)
 
 
 def _fmt_complex(z: complex) -> str:
@@ -275,7 +286,7 @@ def _check_cell(value: Any, ctype: str, where: str) -> Any:
         if not _is_number(value):
             raise ValueError(f"{where}: expected a number or null, got {value!r}")
         return value
-    if ctype == "string":
+    if ctype in ("string", "latex"):
         if not isinstance(value, str):
             raise ValueError(f"{where}: expected a string or null, got {value!r}")
         return value

@@ -41,6 +41,7 @@ from .strategies import make_strategy
 from .strategies.base import Sample, Strategy, _Port, _port, default_cell
 
 __all__ = ["CycleRun", "run_cycle", "campaign", "Campaign", "ItemStats", "TTestRow",
+           "save_campaign_results", "load_campaign_results", "campaign_results_name",
            "REGRESSION_ITEMS", "default_cell"]
 
 #: (quantity, statistic) of the twelve regression items, in Table 6.5's order
@@ -91,6 +92,8 @@ class CycleRun:
     strategy_info: dict = field(default_factory=dict)
     cell_info: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
+    #: seconds into the cycle at which an incomplete run stopped (NaN if it completed)
+    stopped_at_s: float = math.nan
 
     # ---- verdict
     @property
@@ -107,12 +110,28 @@ class CycleRun:
         return "VALID" if self.valid else "INVALID"
 
     @property
+    def stop_text(self) -> str:
+        """'run stopped at t s of the N-s cycle: reason' ('' for a completed run)."""
+        if self.completed:
+            return ""
+        t = self.stopped_at_s
+        where = (f"at {t:.1f} s of the {len(self.reference)}-s cycle" if math.isfinite(t)
+                 else "before the cycle started")
+        return f"run stopped {where}: {self.abort_reason}"
+
+    @property
+    def n_measured(self) -> int:
+        """Number of per-second records measured (all of them for a completed run)."""
+        return int(np.sum(np.isfinite(self.speed_rpm) & np.isfinite(self.torque_ftlb)))
+
+    @property
     def reasons(self) -> list[str]:
-        out = []
+        """Why the test is invalid: for a run that stopped early, the stop (time and
+        reason) only -- its regression items are not computed; otherwise every Table 5.1
+        item outside its limits."""
         if not self.completed:
-            out.append(f"run stopped: {self.abort_reason}")
-        out.extend(_failure_text(i) for i in self.report.failed)
-        return out
+            return [self.stop_text]
+        return [_failure_text(i) for i in self.report.failed]
 
     def item(self, quantity: str, statistic: str, rules: str = "1991-hot") -> float:
         return float(self.validation[rules].item(quantity, statistic).value)
@@ -133,6 +152,8 @@ class CycleRun:
             "valid": self.valid,
             "completed": self.completed,
             "abort_reason": self.abort_reason,
+            "stopped_at_s": _f(self.stopped_at_s),
+            "n_measured": self.n_measured,
             "reasons": self.reasons,
             "work_bhp_hr": _f(self.report.work_bhp_hr),
             "reference_work_bhp_hr": _f(self.report.reference_work_bhp_hr),
@@ -152,27 +173,28 @@ class CycleRun:
 
     def to_text(self) -> str:
         lines = [f"strategy {self.strategy}, seed {self.seed}: {self.verdict}"]
-        if not self.completed:
-            lines.append(f"run stopped at {self._stop_time():.1f} s: {self.abort_reason}")
         if self.fallbacks:
             lines.append(f"{len(self.fallbacks)} fallbacks, first at {self.fallbacks[0][0]:.1f} s: "
                          f"{self.fallbacks[0][1]}")
-        lines.append(self.report.to_text())
+        if not self.completed:
+            lines.append(self.stop_text)
+            lines.append(f"the test is INVALID: not validated against Table 5.1 (regression items need "
+                         f"the whole cycle); {self.n_measured} of {len(self.reference)} seconds were "
+                         f"measured and are kept in the run")
+        else:
+            lines.append(self.report.to_text())
         return "\n".join(lines)
 
     def __str__(self):
         return self.to_text()
 
-    def _stop_time(self) -> float:
-        t = self.control.get("t", np.zeros(0))
-        return float(t[-1]) if len(t) else 0.0
 
     def _repr_html_(self) -> str:
         import html
         head = (f"<p><b>{html.escape(self.strategy)}</b>, seed {self.seed}: "
                 f"<b>{self.verdict}</b>")
         if not self.completed:
-            head += f" -- stopped: {html.escape(self.abort_reason)}"
+            return head + f" -- {html.escape(self.stop_text)}; {self.n_measured} seconds measured</p>"
         head += f"; {len(self.fallbacks)} fallbacks</p>"
         return head + self.report._repr_html_()
 
@@ -210,7 +232,7 @@ class CycleRun:
             a.legend(loc="upper right", fontsize=7, ncol=4)
         axes[-1].set_xlabel("time (s)")
         axes[0].set_title(f"{self.strategy}, seed {self.seed}: {self.verdict}"
-                          + ("" if self.completed else f" (stopped: {self.abort_reason})"))
+                          + ("" if self.completed else f"\n{self.stop_text}"), fontsize=9)
         fig.tight_layout()
         return fig
 
@@ -364,6 +386,7 @@ def run_cycle(strategy="one-shot", cell=None, cycle: ReferenceCycle | None = Non
             raise
         abort = f"cell start-up failed: {exc}"
     prepare_s = 0.0
+    stopped_at = math.nan
     step_times: list = []
     if not abort and not strat.prepared:
         t0 = time.perf_counter()
@@ -376,12 +399,20 @@ def run_cycle(strategy="one-shot", cell=None, cycle: ReferenceCycle | None = Non
                 raise
             abort = f"cell safety stop during preparation: {exc}"
         if not abort:
-            port.to_idle()
+            try:
+                port.to_idle()
+            except Exception as exc:
+                if not _is_safety_error(exc):
+                    raise
+                abort = f"cell safety stop returning to idle after preparation: {exc}"
         prepare_s = time.perf_counter() - t0
     t_loop = time.perf_counter()
     if not abort:
+        pos = {}
         abort = _loop(strat, port, cycle, progress, log, rec_speed, rec_load, fallbacks,
-                      abort_rms_ftlb, abort_window_s, step_times)
+                      abort_rms_ftlb, abort_window_s, step_times, pos)
+        if abort:
+            stopped_at = float(pos.get("t", 0.0))
     loop_s = time.perf_counter() - t_loop
     port.shutdown()
     speed, load, torque = _engine_torque(rec_speed, rec_load, cycle)
@@ -396,7 +427,7 @@ def run_cycle(strategy="one-shot", cell=None, cycle: ReferenceCycle | None = Non
     return CycleRun(strategy=strat.name, seed=int(seed), reference=cycle, time_s=cycle.time_s.copy(),
                     speed_rpm=speed, load_torque_ftlb=load, torque_ftlb=torque, control=control,
                     fallbacks=tuple(fallbacks), validation=validation, completed=not abort,
-                    abort_reason=abort, strategy_info=strat.describe(), cell_info=port.describe(),
+                    abort_reason=abort, stopped_at_s=stopped_at, strategy_info=strat.describe(), cell_info=port.describe(),
                     timings={"prepare": prepare_s, "cycle": loop_s,
                              "total": time.perf_counter() - t_start,
                              "step_mean": float(np.mean(step_times)) if step_times else math.nan,
@@ -408,7 +439,7 @@ _clock = time.perf_counter
 
 
 def _loop(strat, port, cycle, progress, log, rec_speed, rec_load, fallbacks, abort_rms, window_s,
-          step_times):
+          step_times, pos=None):
     """The control loop of ``PROGRAM ONESHOT`` / ``ENGINE``; returns the abort reason or ''.
 
     ``step_times`` receives the computing time of each control period (the strategy's
@@ -428,6 +459,7 @@ def _loop(strat, port, cycle, progress, log, rec_speed, rec_load, fallbacks, abo
         ave += port.read().torque_ftlb
     ave /= 10.0
     s0 = port.read()
+    strat.c_start = float(s0.position_v)
     strat.begin(ave, s0.speed_rpm)
     sent = 0
     err_sq = []          # squared torque error per second for the divergence monitor
@@ -439,6 +471,15 @@ def _loop(strat, port, cycle, progress, log, rec_speed, rec_load, fallbacks, abo
         from tqdm.auto import tqdm
         bar = tqdm(total=n + 1, desc=f"{strat.name} cycle", unit="s", leave=False)
     L = log
+    # absolute schedule (ONESHOT: ``IF(T(JJ).LT.(H*IJ)) GO TO 333`` against the clock
+    # started at the cycle start): read k of the cycle is due at t0 + k*dt.  Advancing by
+    # dt per read instead let a cell that steps on a 20 ms grid round every 1/7, 1/6 or
+    # 1/4 s period up (0.16, 0.18, 0.26 s), so the cycle ran 4-12 % slow.
+    t0 = port.time_s
+    k_read = 0
+    if pos is None:
+        pos = {}
+    pos["t"] = 0.0
     try:
         for j in range(n + 1):
             jr = j if j < n else n - 1
@@ -492,7 +533,9 @@ def _loop(strat, port, cycle, progress, log, rec_speed, rec_load, fallbacks, abo
                         step_times[-1] += _clock() - tc
                     else:
                         strat.observe(s, float(sent), de)
-                    port.advance(dt)
+                    k_read += 1
+                    pos["t"] = k_read * dt
+                    port.advance(max(0.0, t0 + k_read * dt - port.time_s))
             err_sq.append(esum / P)
             if j >= win and not cycle.motoring[jr]:
                 rms = math.sqrt(sum(err_sq[-win:]) / win)
@@ -702,3 +745,88 @@ def campaign(strategy="one-shot", n: int = 10, seed: int = 0, workers: int | Non
     name = strategy if isinstance(strategy, str) else strategy.name
     return Campaign(strategy=name, seeds=seeds, runs=tuple(runs), wall_s=time.perf_counter() - t0,
                     workers=workers)
+
+
+# --------------------------------------------------------------------------------------
+# the results cache of the book (tuken/data/results/campaign_<strategy>[_prefilter<x>].json)
+# --------------------------------------------------------------------------------------
+RESULTS_DIR = Path(__file__).resolve().parent / "data" / "results"
+
+
+def campaign_results_name(strategy: str, prefilter: float | None = None) -> str:
+    """``campaign_<strategy>`` or ``campaign_<strategy>_prefilter<x>`` (x as in ``6.5``)."""
+    name = f"campaign_{strategy}"
+    if prefilter is not None and float(prefilter) != 1.45:
+        name += f"_prefilter{float(prefilter):g}"
+    return name
+
+
+def _run_record(r: CycleRun) -> dict:
+    return {
+        "seed": r.seed, "verdict": r.verdict, "valid": r.valid, "completed": r.completed,
+        "reasons": r.reasons, "abort_reason": r.abort_reason, "stopped_at_s": _f(r.stopped_at_s),
+        "n_measured": r.n_measured,
+        "regression": {f"{q}_{s}": _f(r.item(q, s)) for q, s in REGRESSION_ITEMS},
+        "work_deviation": _f(r.report.work_deviation),
+        "n_fallbacks": len(r.fallbacks),
+        "timings_s": _clean(r.timings),
+        "strategy_info": _clean(r.strategy_info),
+    }
+
+
+def save_campaign_results(result: "Campaign", directory=None, *, prefilter: float | None = None,
+                          cell_options: dict | None = None, strategy_options: dict | None = None) -> Path:
+    """Store a campaign in the results cache and return the file written.
+
+    The JSON holds the package version, strategy, seeds, the cell variant (the options of
+    the default cell plus what the cell reported of itself), the strategy options, the
+    number of valid tests, the Table 6.5-style statistics and, per run, every regression
+    item, validity, reasons, stop time and timings.  ``directory`` defaults to
+    ``tuken/data/results``; the file name is :func:`campaign_results_name`.
+    """
+    from . import __version__
+    if not isinstance(result, Campaign):
+        raise TypeError(f"result must be a tuken.run.Campaign, got {type(result).__name__}")
+    opts = dict(cell_options or {})
+    if prefilter is None:
+        prefilter = opts.get("prefilter", opts.get("prefilter_rad_s"))
+    d = Path(directory) if directory is not None else RESULTS_DIR
+    d.mkdir(parents=True, exist_ok=True)
+    name = campaign_results_name(result.strategy, prefilter)
+    doc = _clean({
+        "name": name,
+        "tuken_version": __version__,
+        "strategy": result.strategy,
+        "n": result.n,
+        "n_valid": result.n_valid,
+        "seeds": list(result.seeds),
+        "cycle_length_s": len(result.runs[0].reference) if result.runs else None,
+        "cell_variant": {"options": opts, "prefilter_rad_s": 1.45 if prefilter is None else float(prefilter),
+                         "cell": result.runs[0].cell_info if result.runs else {}},
+        "strategy_options": dict(strategy_options or {}),
+        "workers": result.workers,
+        "wall_s": result.wall_s,
+        "stats": {f"{q}_{s}": {"mean": v.mean, "sd": v.sd, "n": v.n}
+                  for (q, s), v in result.stats().items()},
+        "runs": [_run_record(r) for r in result.runs],
+    })
+    path = d / f"{name}.json"
+    path.write_text(json.dumps(doc, indent=1))
+    return path
+
+
+def load_campaign_results(name: str, directory=None) -> dict:
+    """A cached campaign by name: ``"one-shot"``, ``"campaign_one-shot"``,
+    ``"fixed_prefilter6.5"`` ... (see :func:`save_campaign_results`).  Returns the dict
+    stored; raises FileNotFoundError naming the cached campaigns if there is none."""
+    if not isinstance(name, str) or not name:
+        raise TypeError("name must be a non-empty string")
+    d = Path(directory) if directory is not None else RESULTS_DIR
+    stem = name[:-5] if name.endswith(".json") else name
+    if not stem.startswith("campaign_"):
+        stem = "campaign_" + stem
+    path = d / f"{stem}.json"
+    if not path.exists():
+        have = sorted(p.stem for p in d.glob("campaign_*.json")) if d.exists() else []
+        raise FileNotFoundError(f"no cached campaign {stem!r} in {d}; cached: {', '.join(have) or 'none'}")
+    return json.loads(path.read_text())

@@ -26,6 +26,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="run only the first S seconds of the cycle")
     p.add_argument("--out", metavar="DIR", default=None, help="write campaign.json (and plots) to DIR")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--save-results", action="store_true",
+                   help="store the campaign in the book's results cache "
+                        "(tuken/data/results/campaign_<strategy>[_prefilter<x>].json; full cycle only)")
     p.set_defaults(func=main)
     return p
 
@@ -33,7 +36,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def main(args) -> int:
     try:
         return _main(args)
-    except RuntimeError as exc:   # e.g. no simulated cell in this installation
+    except (RuntimeError, ValueError) as exc:   # e.g. no simulated cell; bad option
         import sys
         print(f"error: {exc}", file=sys.stderr)
         return 1
@@ -55,6 +58,15 @@ def _main(args) -> int:
         b = campaign(args.compare, n=args.n, seed=args.seed, workers=args.workers, cycle=cyc,
                      cell_options=opts, progress=show)
     rows = a.compare(b) if b is not None else []
+    if getattr(args, "save_results", False):
+        if args.duration is not None:
+            raise ValueError("--save-results stores full-cycle campaigns only (drop --duration)")
+        from ..run import save_campaign_results
+        for c in (a, b):
+            if c is not None:
+                path = save_campaign_results(c, prefilter=args.prefilter, cell_options=opts)
+                if show:
+                    print(f"results saved to {path}")
     if args.out:
         from pathlib import Path
         import matplotlib

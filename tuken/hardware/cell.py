@@ -350,11 +350,17 @@ class TestCell:
         done = sum(n for t, n in self._track_cmds if now - t >= settle)
         pend = [n for t, n in self._track_cmds if now - t < settle]
         tol = self.limits.position_tolerance_steps
+        # The carriage moves at a finite speed (15 in/s = 240 steps per 20 ms tick), so a
+        # pending command may be caught part-way: accept any position on the path from one
+        # partial sum of the pending commands to the next (integration fix, see
+        # notes/STATUS_plant.md; the former check accepted only the partial sums and
+        # tripped on every move longer than one tick).
         best = abs(pos - done)
         acc = done
         for n in pend:
+            lo, hi = (acc, acc + n) if n > 0 else (acc + n, acc)
+            best = min(best, 0.0 if lo <= pos <= hi else min(abs(pos - lo), abs(pos - hi)))
             acc += n
-            best = min(best, abs(pos - acc))
         if best > tol:
             last_big = [n for t, n in self._track_cmds if abs(n) > 5 and now - t >= settle]
             if last_big and abs(pos) < tol:
@@ -398,8 +404,17 @@ class TestCell:
         if self.last is None:
             self.read()
         c = self.last.actuator_volts
-        imax = int((c - self.limits.command_low_v) * STEPS_PER_VOLT)
-        imin = int((c - self.limits.command_high_v) * STEPS_PER_VOLT)
+        # clip on the more restrictive of the measured and the commanded position: the
+        # measured one lags the commands in flight by the actuator latency, and a burst of
+        # commands clipped on it alone ran the carriage into its stop (integration fix,
+        # notes/STATUS_plant.md)
+        c_hi = c_lo = c
+        if self._track_base is not None:
+            c_cmd = self.v_zero - (self._track_base + sum(n for _, n in self._track_cmds)
+                                   + self.actuator.pending) / STEPS_PER_VOLT
+            c_hi, c_lo = max(c, c_cmd), min(c, c_cmd)
+        imax = int((c_lo - self.limits.command_low_v) * STEPS_PER_VOLT)
+        imin = int((c_hi - self.limits.command_high_v) * STEPS_PER_VOLT)
         n = max(min(n, imax), imin) if imax >= imin else 0
         if n == 0:
             return 0
@@ -445,7 +460,7 @@ class TestCell:
                 self._event("safe_stop_error", error=str(exc))
             self._event("watchdog", reason=reason)
 
-    def safe_stop(self, reason: str, exc_class=SafetyStop, raise_: bool = True, timeout_s: float = 30.0):
+    def safe_stop(self, reason: str, exc_class=SafetyStop, raise_: bool = True, timeout_s: float = 120.0):
         """Stop the actuator, close the rack, stop the dynamometer; record ``reason``.
 
         Then raises ``exc_class(reason)`` (unless ``raise_=False``).  Errors while
@@ -593,13 +608,27 @@ class TestCell:
             m = self.read()
         return m
 
-    def to_idle(self) -> Measurement:
-        """Back to idle: 1200 rpm reference and about zero torque."""
+    def to_idle(self, ramp_rpm_s: float = 100.0) -> Measurement:
+        """Back to idle: 1200 rpm reference and about zero torque.
+
+        The reference is ramped at ``ramp_rpm_s`` (a step from the top speed band,
+        2100 -> 1200 rpm, made the dynamometer brake the engine so hard that the load
+        torque reached the converter rail and tripped the cell -- integration fix, see
+        notes/STATUS_plant.md).
+        """
+        if not ramp_rpm_s > 0:
+            raise ValueError(f"ramp_rpm_s must be positive, got {ramp_rpm_s!r}")
+        rpm = float(self.speed_reference_rpm)
+        step = ramp_rpm_s * 0.1
+        while abs(rpm - IDLE_RPM) > step:
+            rpm += step if IDLE_RPM > rpm else -step
+            self.set_speed_reference(rpm)
+            self.advance(0.1)
         self.set_speed_reference(IDLE_RPM)
         self.advance(3.0)
         return self.to_zero_torque()
 
-    def shutdown(self, cooldown_rpm: float = IDLE_RPM, cooldown_s: float = 0.0, timeout_s: float = 30.0) -> None:
+    def shutdown(self, cooldown_rpm: float = IDLE_RPM, cooldown_s: float = 0.0, timeout_s: float = 120.0) -> None:
         """``STOP``: close the rack (``M-5`` until above 4.35 V), cool down at idle, stop the dyno."""
         if self.tripped is not None:
             return

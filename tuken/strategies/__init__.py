@@ -16,7 +16,7 @@ and ``observe(sample, u, de)``; :func:`tuken.run.run_cycle` drives them.
 """
 from .base import (Action, ActuatorLimits, RSTLaw, STRATEGY_NAMES, Sample, Strategy, Timing,
                    control_timing, interp_poly_sets)
-from .oneshot import OneShot, OneShotDesign, design_from_models, identify_cell
+from .oneshot import ALL_MODELS, DEFAULT_MODELS, OneShot, OneShotDesign, design_from_models, identify_cell
 from .fixed import FixedController
 from .scheduling import GainScheduling
 from .adaptive import AdaptiveRegulator

@@ -362,8 +362,8 @@ class AdaptiveRegulator(Strategy):
                 self.using_safe = False
             self.law.set_coefficients(d["R"], d["S"], d["T"], d["b"], d["a"], None,
                                       d["ff_num"], d["ff_den"])
-        lo, hi = self.limits.step_bounds(sample.position_v)
-        u, uu, yhat, em = self.law.step(r, sample.torque_ftlb, de, (u_prev + lo, u_prev + hi))
+        blo, bhi = self.limits.bounds(sample.position_v, u_prev, self.c_start)
+        u, uu, yhat, em = self.law.step(r, sample.torque_ftlb, de, (blo, bhi))
         if self.serial_loss and abs(u - u_prev) < 5.0:
             # Section 5.6 / ENGINE: a change below 5 counts is not sent; CON1 and DIS held
             self.law.hold()

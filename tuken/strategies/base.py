@@ -81,6 +81,7 @@ class _Port:
         return self.cell.set_speed_reference(float(rpm))
 
     def advance(self, dt: float):
+        self._t_own = getattr(self, "_t_own", 0.0) + float(dt)
         return self.cell.advance(float(dt))
 
     def step_tests(self, throttle_step, speed_step, speed_rpm=None):
@@ -92,7 +93,9 @@ class _Port:
 
     @property
     def time_s(self) -> float:
-        return float(getattr(self.cell, "time_s", 0.0))
+        t = getattr(self.cell, "time_s", None)
+        # a cell without a clock: the time this port has advanced it
+        return float(t) if t is not None else getattr(self, "_t_own", 0.0)
 
 
 def _port(cell):
@@ -206,6 +209,25 @@ class ActuatorLimits:
         k = self.counts_per_volt
         return (position_v - self.c_high) * k, (position_v - self.c_low) * k
 
+    def bounds(self, position_v: float, u_prev: float, c_start: float | None) -> tuple[float, float]:
+        """Absolute limits on the command ``u`` (counts from the cycle start).
+
+        ``IMAX``/``IMIN`` of the listing are taken from the measured position ``C``; with
+        the actuator's command latency (0.28 s on the simulated cell, more than one
+        control period) ``C`` does not yet show the commands in flight, and a burst of
+        closing commands ran the carriage into the limit switch.  Here the limits are
+        taken from the more restrictive of the measured position and the commanded one
+        (``c_start - u_prev/k``, when the start position ``c_start`` is known).
+        """
+        k = self.counts_per_volt
+        c_hi = c_lo = float(position_v)
+        if c_start is not None and math.isfinite(c_start):
+            c_cmd = float(c_start) - u_prev / k
+            c_hi, c_lo = max(c_hi, c_cmd), min(c_lo, c_cmd)
+        lo = min(0.0, (c_hi - self.c_high) * k)
+        hi = max(0.0, (c_lo - self.c_low) * k)
+        return u_prev + lo, u_prev + hi
+
     def tripped(self, position_v: float) -> bool:
         return not (self.trip_low <= position_v <= self.trip_high)
 
@@ -280,18 +302,36 @@ class RSTLaw:
     """
 
     def __init__(self, R, S, T, b, a, delay: int, ff_num=(0.0,), ff_den=(1.0,),
-                 offset: float = 0.0, antiwindup: bool = True):
+                 offset: float = 0.0, antiwindup: bool = True, incremental: bool = False):
         self.antiwindup = bool(antiwindup)
+        #: run the Smith model and the feedforward in velocity form (increments of their
+        #: inputs through the current coefficients, outputs accumulated).  With fixed
+        #: coefficients this is the same law; when the coefficients change with the
+        #: operating point (gain scheduling) each band's *local* gains act on the *local*
+        #: changes, instead of the current band's gain being applied to the whole
+        #: deviation from the cycle start (``DS(J) = SPREF(J) - SPREF(1)``), which made
+        #: the feedforward and the model output jump by hundreds of counts / ft-lb
+        #: between bands (finding S12).
+        self.incremental = bool(incremental)
         self.offset = float(offset)
         self.delay = int(delay)
         nh = 40
         self.h_w = [0.0] * nh      # w(t-i)
-        self.h_y = [0.0] * nh      # y_hat(t-i)
+        # y_hat(t-i): the past predicted torque is the idle torque (the listing's
+        # ``Y(1..5) = AVE``).  Starting it at 0 made the S part see a step of the whole
+        # idle torque in the first period (a kick of S0*AVE counts -- +500 steps, the
+        # wrong way, on the simulated cell where AVE is about 45 ft-lb).
+        self.h_y = [self.offset] * nh
         self.h_u = [0.0] * nh      # u_fb(t-1-i)
         self.h_y1 = [0.0] * nh     # y1(t-1-i) delay-free model output (no offset)
         self.h_yh = [self.offset] * nh  # y_hat(t-1-i) with offset (for the mismatch)
         self.h_d = [0.0] * nh      # de(t-i)
         self.h_ff = [0.0] * nh     # u_ff(t-1-i)
+        # velocity-form histories (incremental=True)
+        self.h_du = [0.0] * nh     # u_fb(t-1-i) - u_fb(t-2-i)
+        self.h_dy1 = [0.0] * nh    # y1(t-1-i) - y1(t-2-i)
+        self.h_dd = [0.0] * nh     # de(t-i) - de(t-1-i)
+        self.h_dff = [0.0] * nh    # u_ff(t-1-i) - u_ff(t-2-i)
         self.set_coefficients(R, S, T, b, a, delay, ff_num, ff_den)
 
     def set_coefficients(self, R, S, T, b=None, a=None, delay=None, ff_num=None, ff_den=None):
@@ -336,6 +376,13 @@ class RSTLaw:
 
     def predict(self) -> float:
         """Delay-free model output at this period, from past inputs."""
+        if self.incremental:
+            dy = 0.0
+            for i, c in enumerate(self.ma):
+                dy -= c * self.h_dy1[i]
+            for i, c in enumerate(self.mb):
+                dy += c * self.h_du[i]
+            return self.h_y1[0] + dy
         y1 = 0.0
         for i, c in enumerate(self.ma):
             y1 -= c * self.h_y1[i]
@@ -365,18 +412,31 @@ class RSTLaw:
             v -= c * self.h_u[i]
         ufb = v
         # feedforward
-        self._push(self.h_d, de)
-        uff = 0.0
-        for i, c in enumerate(self.fn):
-            uff += c * self.h_d[i]
-        for i, c in enumerate(self.fd):
-            uff -= c * self.h_ff[i]
+        if self.incremental:
+            self._push(self.h_dd, de - self.h_d[0])
+            self._push(self.h_d, de)
+            duff = 0.0
+            for i, c in enumerate(self.fn):
+                duff += c * self.h_dd[i]
+            for i, c in enumerate(self.fd):
+                duff -= c * self.h_dff[i]
+            self._push(self.h_dff, duff)
+            uff = self.h_ff[0] + duff
+        else:
+            self._push(self.h_d, de)
+            uff = 0.0
+            for i, c in enumerate(self.fn):
+                uff += c * self.h_d[i]
+            for i, c in enumerate(self.fd):
+                uff -= c * self.h_ff[i]
         self._push(self.h_ff, uff)
         total = ufb + uff
         lo, hi = bounds
         applied = min(max(total, lo), hi)
         if self.antiwindup and applied != total:
             ufb = applied - uff
+        self._push(self.h_du, ufb - self.h_u[0])
+        self._push(self.h_dy1, y1 - self.h_y1[0])
         self._push(self.h_u, ufb)
         self._push(self.h_y1, y1)
         self._push(self.h_yh, yhat)
@@ -386,6 +446,8 @@ class RSTLaw:
         """Repeat the last feedback and feedforward outputs (ENGINE's small-command hold)."""
         self.h_u[0] = self.h_u[1]
         self.h_ff[0] = self.h_ff[1]
+        self.h_du[0] = 0.0
+        self.h_dff[0] = 0.0
 
 
 # --------------------------------------------------------------------------------------
@@ -407,6 +469,8 @@ class Strategy:
     serial_small_command_loss = False
 
     def __init__(self):
+        #: actuator position voltage at the start of the cycle (set by tuken.run)
+        self.c_start: float | None = None
         self.timing: Timing | None = None
         self.info: dict = {}
         self.prepared = False

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .base import ONESHOT_LIMITS
-from .oneshot import OneShotDesign, _FixedRSTStrategy, identify_cell
+from .oneshot import DEFAULT_MODELS, OneShotDesign, _FixedRSTStrategy, identify_cell
 
 __all__ = ["FixedController", "EQ_4_35"]
 
@@ -59,7 +59,7 @@ class FixedController(_FixedRSTStrategy):
 
     def __init__(self, model: str = "nominal-cell", design_cell=None, design_seed: int = 1991,
                  tau: float = 0.25, cancel_zeros: bool = False, antiwindup: bool = True,
-                 models=(1, 2, 3, 4, 5, 6), method: str = "pmf", ident_options: dict | None = None):
+                 models=DEFAULT_MODELS, method: str = "pmf", ident_options: dict | None = None):
         super().__init__(antiwindup)
         self.ident_options = dict(ident_options or {})
         if model not in ("nominal-cell", "eq4.35"):

@@ -27,7 +27,16 @@ import numpy as np
 
 from .base import (Action, ONESHOT_LIMITS, RSTLaw, Sample, Strategy, Timing, control_timing)
 
-__all__ = ["OneShot", "OneShotDesign", "design_from_models", "identify_cell"]
+__all__ = ["OneShot", "OneShotDesign", "design_from_models", "identify_cell", "DEFAULT_MODELS", "ALL_MODELS"]
+
+#: Model structures the strategies search by default: the second-order-plus-delay model 2
+#: (Section 6.1's conclusion, Tables 6.1-6.4).  The listing's ``parest`` searches all six
+#: by SSE (``models=ALL_MODELS`` restores it); on the simulated cell the SSE search picks
+#: the three-pole models 4-6 in most seeds, with a delay traded for a pole (0.0-0.2 s
+#: instead of 0.4 s) or a pole at s ~ 0 (DC gain 100x the measured one), and those
+#: designs drive the loop to the actuator limits within seconds (finding S11).
+DEFAULT_MODELS = (2,)
+ALL_MODELS = (1, 2, 3, 4, 5, 6)
 
 #: size of the identification steps (``IDENT``: ``iac1 = 100`` counts, 1300 -> 1200 rpm)
 THROTTLE_STEP = 100.0
@@ -145,8 +154,8 @@ class _FixedRSTStrategy(Strategy):
                           offset=torque0, antiwindup=self.antiwindup)
 
     def control(self, sample: Sample, r: float, de: float, u_prev: float) -> Action:
-        lo, hi = self.limits.step_bounds(sample.position_v)
-        u, uu, yhat, em = self.law.step(r, sample.torque_ftlb, de, (u_prev + lo, u_prev + hi))
+        blo, bhi = self.limits.bounds(sample.position_v, u_prev, self.c_start)
+        u, uu, yhat, em = self.law.step(r, sample.torque_ftlb, de, (blo, bhi))
         return Action(u=u, u_unlimited=uu, params={"y_hat": yhat, "e_m": em})
 
 
@@ -160,7 +169,8 @@ class OneShot(_FixedRSTStrategy):
     tau : float
         Desired closed-loop time constant (s), Section 5.3.1: 0.25.
     models : tuple
-        PMF structures searched (Section 4.4.1: all six).
+        PMF structures searched: default :data:`DEFAULT_MODELS` (model 2); the listing
+        searches all six (:data:`ALL_MODELS`), see finding S11.
     method : str
         Identification method of :func:`tuken.ident.identify_step` (``"pmf"``, or the
         listing's ``"pmf-1991"``).
@@ -172,7 +182,7 @@ class OneShot(_FixedRSTStrategy):
 
     limits = ONESHOT_LIMITS
 
-    def __init__(self, cancel_zeros: bool = False, tau: float = 0.25, models=(1, 2, 3, 4, 5, 6),
+    def __init__(self, cancel_zeros: bool = False, tau: float = 0.25, models=DEFAULT_MODELS,
                  method: str = "pmf", antiwindup: bool = True, observer="search",
                  ident_options: dict | None = None):
         super().__init__(antiwindup)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from .base import Action, ONESHOT_LIMITS, RSTLaw, Sample, Strategy, Timing, control_timing, interp_poly_sets
-from .oneshot import OneShotDesign, identify_cell
+from .oneshot import DEFAULT_MODELS, OneShotDesign, identify_cell
 
 __all__ = ["GainScheduling", "BANDS_RPM"]
 
@@ -44,7 +44,7 @@ class GainScheduling(Strategy):
     limits = ONESHOT_LIMITS
 
     def __init__(self, bands=BANDS_RPM, tau: float = 0.25, cancel_zeros: bool = False,
-                 models=(1, 2, 3, 4, 5, 6), method: str = "pmf", antiwindup: bool = True,
+                 models=DEFAULT_MODELS, method: str = "pmf", antiwindup: bool = True,
                  interpolate: bool = True, ident_options: dict | None = None):
         super().__init__()
         self.ident_options = dict(ident_options or {})
@@ -91,7 +91,7 @@ class GainScheduling(Strategy):
     def begin(self, torque0: float, speed0: float) -> None:
         R, S, T, b, a, fn, fd = self._params_at(speed0)
         self.law = RSTLaw(R, S, T, b, a, self._delay_at(speed0), fn, fd, offset=torque0,
-                          antiwindup=self.antiwindup)
+                          antiwindup=self.antiwindup, incremental=True)
         self._last_speed = None
 
     def control(self, sample: Sample, r: float, de: float, u_prev: float) -> Action:
@@ -100,8 +100,8 @@ class GainScheduling(Strategy):
             R, S, T, b, a, fn, fd = self._params_at(sp)
             self.law.set_coefficients(R, S, T, b, a, self._delay_at(sp), fn, fd)
             self._last_speed = sp
-        lo, hi = self.limits.step_bounds(sample.position_v)
-        u, uu, yhat, em = self.law.step(r, sample.torque_ftlb, de, (u_prev + lo, u_prev + hi))
+        blo, bhi = self.limits.bounds(sample.position_v, u_prev, self.c_start)
+        u, uu, yhat, em = self.law.step(r, sample.torque_ftlb, de, (blo, bhi))
         params = {"y_hat": yhat, "e_m": em, "S0": self.law.s[0], "T0": self.law.t[0],
                   "R1": self.law.r[0]}
         return Action(u=u, u_unlimited=uu, params=params)
