@@ -24,6 +24,7 @@ def main():
     args = ap.parse_args()
     from tuken.run import campaign, run_cycle
 
+    print(f"load average {os.getloadavg()[0]:.2f} (measure on a quiet machine)")
     print(f"{'strategy':<18}{'prepare s':>10}{'cycle s':>9}{'step mean ms':>14}{'step max ms':>13}"
           f"{'budget ms':>11}  verdict")
     for name in args.strategies.split(","):
