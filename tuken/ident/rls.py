@@ -56,6 +56,48 @@ def _check_lam(lam):
         raise ValueError(f"forgetting factor lam must be in (0, 1], got {lam!r}")
 
 
+def ud_update(U: list, D: list, theta: list, phi: list, err: float, lam: float = 1.0) -> None:
+    """One Bierman-Thornton U-D measurement update, in place, on plain Python lists.
+
+    ``U`` (unit upper triangular, list of rows), ``D`` (diagonal) factor P = U D U^T; ``theta`` is
+    moved by the gain times the a-priori error ``err``; the updated factors are divided by ``lam``
+    (the listing's ``rud``).  Plain floats because the adaptive regulator calls this 50 times per
+    simulated second.
+    """
+    n = len(D)
+    # f = U^T phi, v = D f
+    f = [phi[j] + sum(U[i][j] * phi[i] for i in range(j)) for j in range(n)]
+    v = [D[j] * f[j] for j in range(n)]
+    K = [0.0] * n
+    alpha = 1.0 + v[0] * f[0]
+    D[0] = D[0] / alpha / lam
+    K[0] = v[0]
+    for j in range(1, n):
+        a_last = alpha
+        alpha = a_last + v[j] * f[j]
+        D[j] = D[j] * a_last / alpha / lam
+        p = -f[j] / a_last
+        for i in range(j):
+            uij = U[i][j]
+            U[i][j] = uij + K[i] * p
+            K[i] = K[i] + uij * v[j]
+        K[j] = v[j]
+    g = err / alpha
+    for i in range(n):
+        theta[i] += K[i] * g
+
+
+def ud_quadratic_form(U: list, D: list, phi) -> float:
+    """w = phi^T P phi from the U-D factors (plain lists): sum_j D_j (U^T phi)_j^2 (Eq 5.35's w)."""
+    w = 0.0
+    for j in range(len(D)):
+        f = phi[j]
+        for i in range(j):
+            f += U[i][j] * phi[i]
+        w += D[j] * f * f
+    return w
+
+
 class UDRLS:
     """Recursive least squares with U-D factorisation (Bierman-Thornton; Fortran ``rud``).
 
@@ -133,26 +175,7 @@ class UDRLS:
             lam_post = 1.0
         else:
             lam_post = lam
-        # f = U^T phi, v = D f
-        f = [ph[j] + sum(U[i][j] * ph[i] for i in range(j)) for j in range(n)]
-        v = [D[j] * f[j] for j in range(n)]
-        K = [0.0] * n
-        alpha = 1.0 + v[0] * f[0]
-        D[0] = D[0] / alpha / lam_post
-        K[0] = v[0]
-        for j in range(1, n):
-            a_last = alpha
-            alpha = a_last + v[j] * f[j]
-            D[j] = D[j] * a_last / alpha / lam_post
-            p = -f[j] / a_last
-            for i in range(j):
-                uij = U[i][j]
-                U[i][j] = uij + K[i] * p
-                K[i] = K[i] + uij * v[j]
-            K[j] = v[j]
-        g = err / alpha
-        for i in range(n):
-            th[i] += K[i] * g
+        ud_update(U, D, th, ph, err, lam_post)
         return err
 
     def packed(self):

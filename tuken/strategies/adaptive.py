@@ -47,6 +47,7 @@ import cmath
 import math
 
 from .base import Action, ENGINE_LIMITS, RSTLaw, Sample, Strategy, Timing
+from ..ident.rls import ud_quadratic_form, ud_update
 
 __all__ = ["AdaptiveRegulator", "THETA_EQ_4_35", "zoh2", "control2i", "PoissonMoments", "UDEstimator",
            "safe_design"]
@@ -193,12 +194,12 @@ class PoissonMoments:
 
 
 class UDEstimator:
-    """Bierman-Thornton U-D least squares (``rud``) in plain floats, with Ydstie's
-    forgetting (Eqs 5.33-5.35) computed from the factors: ``w = phi^T P phi``.
+    """Bierman-Thornton U-D least squares (``rud``, via :func:`tuken.ident.rls.ud_update`) with
+    Ydstie's forgetting (Eqs 5.33-5.35) computed from the factors: ``w = phi^T P phi``.
 
-    Equals :class:`tuken.ident.UDRLS` (``form="rud"``) step by step (tested); kept here
-    because the adaptive regulator calls it 50 times per second and needs ``w`` and a
-    parameter reset, which that class does not expose cheaply.
+    Holds its factors as plain lists, because the adaptive regulator updates it 50 times per
+    second and resets its parameters on a fallback; equals :class:`tuken.ident.UDRLS`
+    (``form="rud"``) step by step (tested).
     """
 
     def __init__(self, n: int, p0: float = 1e6, theta0=None, sigma: float = 0.5, lam_min: float = 0.95):
@@ -210,14 +211,7 @@ class UDEstimator:
         self.lam = 1.0
 
     def quadratic_form(self, phi) -> float:
-        n, U, D = self.n, self.U, self.D
-        w = 0.0
-        for j in range(n):
-            f = phi[j]
-            for i in range(j):
-                f += U[i][j] * phi[i]
-            w += D[j] * f * f
-        return w
+        return ud_quadratic_form(self.U, self.D, phi)
 
     def error(self, phi, y) -> float:
         return y - sum(t * p for t, p in zip(self.theta, phi))
@@ -231,27 +225,8 @@ class UDEstimator:
         return lam
 
     def update(self, phi, y, lam: float = 1.0) -> float:
-        n, U, D, th = self.n, self.U, self.D, self.theta
-        err = y - sum(t * p for t, p in zip(th, phi))
-        f = [phi[j] + sum(U[i][j] * phi[i] for i in range(j)) for j in range(n)]
-        v = [D[j] * f[j] for j in range(n)]
-        K = [0.0] * n
-        alpha = 1.0 + v[0] * f[0]
-        D[0] = D[0] / alpha / lam
-        K[0] = v[0]
-        for j in range(1, n):
-            a_last = alpha
-            alpha = a_last + v[j] * f[j]
-            D[j] = D[j] * a_last / alpha / lam
-            p = -f[j] / a_last
-            for i in range(j):
-                uij = U[i][j]
-                U[i][j] = uij + K[i] * p
-                K[i] = K[i] + uij * v[j]
-            K[j] = v[j]
-        g = err / alpha
-        for i in range(n):
-            th[i] += K[i] * g
+        err = y - sum(t * p for t, p in zip(self.theta, phi))
+        ud_update(self.U, self.D, self.theta, phi, err, lam)
         self.lam = lam
         return err
 
