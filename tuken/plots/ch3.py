@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from .ch5 import _arrow, _box, _canvas, _sum
+from ._schematic import _arrow, _box, _canvas, _sum
 
 __all__ = ["apparatus", "block_diagram", "governor_schematic", "actuator_response", "governor_response",
            "firing_delay", "speed_loop", "prefilter_family", "quantisation", "step_test", "delay_sources"]

@@ -26,15 +26,7 @@ __all__ = ["poisson_chain", "noise_diagram", "pmf_signals", "miso_diagram", "mod
 
 _EC = "#1f3b68"
 
-
-def _canvas(w, h, figsize):
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=figsize)
-    ax.set_xlim(0, w)
-    ax.set_ylim(0, h)
-    ax.set_aspect("equal")
-    ax.axis("off")
-    return fig, ax
+from ._schematic import _canvas  # noqa: E402  (shared drawing helpers)
 
 
 def _box(ax, x, y, text, w=1.4, h=0.7, fc="#eef3fb", fontsize=10):
