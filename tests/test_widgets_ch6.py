@@ -1,0 +1,59 @@
+"""Chapter 6 widget: strategy and seed for a shortened cycle run (tuken.widgets.ch6)."""
+import matplotlib
+matplotlib.use("Agg")
+import ipywidgets
+import numpy as np
+import pytest
+
+from tuken.widgets.ch6 import CycleView, cycle_widget, run_short_cycle
+
+
+@pytest.fixture(scope="module")
+def widget():
+    return cycle_widget(duration_s=120)
+
+
+def controls(w):
+    return {c.description: c for c in w.children if hasattr(c, "value") and c.description}
+
+
+def test_widget_has_four_controls_and_a_result(widget):
+    assert isinstance(widget, ipywidgets.interactive)
+    assert set(controls(widget)) == {"strategy", "seed", "cycle length [s]", "prefilter rad/s"}
+    v = widget.result
+    assert isinstance(v, CycleView) and v.strategy == "one-shot" and v.duration_s == 120
+    assert v.time_s.size == v.torque_ftlb.size == v.ref_torque_ftlb.size == 120
+    assert v.completed and 0.8 < v.items["torque_m"] < 1.0
+
+
+def test_strategy_and_seed_sliders_rerun_the_cycle(widget):
+    c = controls(widget)
+    c["strategy"].value = "adaptive"
+    a0 = widget.result
+    assert a0.strategy == "adaptive" and a0.n_fallbacks > 0
+    c["seed"].value = 3
+    a3 = widget.result
+    assert a3.seed == 3
+    assert not np.allclose(a0.torque_ftlb, a3.torque_ftlb, equal_nan=True)   # other noise, other run
+    c["strategy"].value = "fixed"
+    assert widget.result.strategy == "fixed" and widget.result.n_fallbacks == 0
+
+
+def test_prefilter_toggle_worsens_torque_r2(widget):
+    c = controls(widget)
+    c["strategy"].value = "one-shot"
+    c["seed"].value = 0
+    base = widget.result.items["torque_r2"]
+    c["prefilter rad/s"].value = 6.5
+    wide = widget.result
+    assert wide.prefilter_rad_s == 6.5 and wide.items["torque_r2"] < base - 0.02
+    c["prefilter rad/s"].value = 1.45
+
+
+def test_deterministic_and_bad_input():
+    a = run_short_cycle("gain-scheduling", 1, 120, draw=False)
+    b = run_short_cycle("gain-scheduling", 1, 120, draw=False)
+    np.testing.assert_array_equal(a.torque_ftlb, b.torque_ftlb)
+    for bad in (dict(strategy="pid"), dict(seed=-1), dict(duration_s=50), dict(prefilter=3.0)):
+        with pytest.raises(ValueError):
+            run_short_cycle(draw=False, **bad)

@@ -1,0 +1,588 @@
+"""Sections 6.1-6.2: one-shot and gain-scheduled self-tuning on the simulated test cell.
+
+Every *computed* number comes from ``tuken`` code run on the shipped calibrated cell
+(:class:`tuken.hardware.SimulatedTestCell`); every *printed* number from
+:mod:`tuken.reference`.  What is computed from what:
+
+* Tables 6.1-6.4 ("a particular run"): the one-shot step tests of **seed 0**
+  (:func:`tuken.reproduce.ch3.one_shot`, which are exactly the records the one-shot
+  strategy of ``run_cycle(seed=0)`` designs from), identified with all six structures
+  by :func:`tuken.ident.identify_step` (``"pmf"``).  The cell is calibrated to the
+  *second-order* idle models only (``notes/findings_plant.md``); the first- and
+  third-order rows are what a fit of those structures to the cell's records gives, and
+  are not expected to match.
+* Tables 6.5-6.7: the cached ten-seed campaigns ``tuken/data/results/
+  campaign_{one-shot,one-shot-cancel,gain-scheduling}.json`` (seeds 0-9;
+  :func:`tuken.run.load_campaign_results`), mean and sample standard deviation of
+  each regression item over the runs that completed (a run stopped by the cell has
+  no regression items).  Valid-test counts against Section 6.1/6.2's text.
+* Tables 6.8-6.11 ("one particular test"): the five band identifications of one
+  gain-scheduling preparation, **seed 0** -- :func:`gain_scheduling_bands` repeats the
+  cell calls of ``GainScheduling.prepare`` (same cell seed, same order) and identifies
+  the same records with models 2 and 3; model 2 is the strategy's design model (the
+  test checks that it is identical), model 3 has the structure the tables print
+  (``b_1 s + b_2``).
+* Fig 6.5 / Section 6.1's convergence claims: :func:`convergence`, the U-D recursive
+  least-squares estimate (``tuken.ident.UDRLS``, forgetting 1, as the caption says) on
+  the PMF regression of model 2 at the identified delay, sample by sample over the
+  seed-0 throttle record.
+
+The Section 6.1 calibration comparisons at idle (median of ten seeds against Tables
+6.1/6.3 case 2, the speed-band *trends*, the delay range) are scored in
+:mod:`tuken.reproduce.ch3`; the printed designs (Eqs 6.1-6.20) in
+:mod:`tuken.reproduce.ch5`; consistency of the printed tables among themselves
+(roots of Tables 6.2/6.4, Tables 6.10/6.11 from 6.8/6.9, Tables 6.5/6.7 from
+Appendix B) in :mod:`tuken.reproduce.errata`.  None is repeated here.
+
+Status rules (also in each table's note):
+
+* Tables 6.1/6.3, 6.8/6.9, 6.10/6.11: tolerance = the dissertation's own test-to-test
+  scatter of that coefficient, from Appendix B (Tables B.1/B.2): for Tables 6.1/6.3 the
+  largest distance of a B row *of the same model structure* from the printed value
+  (models 2, 3, 5 occur in Appendix B); for structures Appendix B does not contain
+  (models 1, 4, 6) 10 % of the printed value; for Tables 6.8-6.11 the largest distance
+  of a B model-3 row from the mean of the B model-3 rows (the engine's scatter at idle).
+  At least half a unit of the printed digit; ``partly`` within twice the tolerance.
+* Tables 6.2/6.4: each printed root is matched to the nearest computed root of the same
+  model (real and imaginary parts compared separately); tolerance 15 % of the printed
+  root's modulus, ``partly`` within 30 %.
+* Tables 6.5-6.7: means within two printed standard deviations (a campaign mean no
+  farther from the printed mean than most single 1991 tests), ``partly`` within five;
+  standard deviations within 50 % of the printed one (the sampling error of a
+  ten-sample sd is about 24 %), ``partly`` within 100 %.
+* Valid-test counts: tolerance half a test; ``partly`` within one test.
+* Fig 6.5 claims: converged within 250 samples / at three seconds after the step:
+  tolerance one second (50 samples), partly within two.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from functools import lru_cache
+from itertools import permutations
+
+import numpy as np
+
+from .. import reference
+from ..scorecard import Comparison, ComparisonTable
+from . import ch3
+
+__all__ = ["TABLES", "SEED", "CAMPAIGNS", "BandTest", "Convergence", "idle_test", "gain_scheduling_bands",
+           "convergence", "campaign_stats", "campaign_items", "table_6_1", "table_6_3", "table_6_2", "table_6_4",
+           "selected_models", "one_shot_designs", "table_6_5", "table_6_6", "table_6_7", "valid_counts", "table_6_8", "table_6_9",
+           "table_6_10", "table_6_11", "fig_6_5_claims"]
+
+#: seed of "a particular run" (Tables 6.1-6.4, 6.8-6.11, the figures)
+SEED = 0
+#: printed table -> cached campaign
+CAMPAIGNS = {"6.5": "one-shot", "6.6": "one-shot-cancel", "6.7": "gain-scheduling"}
+#: band centres of :data:`tuken.strategies.scheduling.BANDS_RPM`
+BAND_CENTRES_RPM = (1300.0, 1500.0, 1700.0, 1900.0, 2100.0)
+_TOL_NO_B = 0.10          # relative tolerance for structures Appendix B does not contain
+_KEYS_1 = ("a_1", "a_2", "a_3", "b_1", "b_2", "b_3")
+
+
+# ----------------------------------------------------------------------------- computations
+def idle_test(seed: int = SEED):
+    """The seed's one-shot step tests and their six-model identification (:func:`ch3.one_shot`)."""
+    return ch3.one_shot(int(seed))
+
+
+@dataclass(frozen=True, eq=False)
+class BandTest:
+    """One band of a gain-scheduling preparation: the records and models 2 and 3.
+
+    ``centre_rpm``: band centre passed to ``step_tests`` as ``speed_rpm``;
+    ``throttle``/``speed``: :class:`~tuken.hardware.StepTestRecord`;
+    ``ident_throttle``/``ident_speed``: :class:`~tuken.ident.StepIdentification` (models 2, 3).
+    """
+
+    centre_rpm: float
+    throttle: object
+    speed: object
+    ident_throttle: object
+    ident_speed: object
+
+
+@lru_cache(maxsize=4)
+def gain_scheduling_bands(seed: int = SEED) -> tuple:
+    """The five band step tests of ``GainScheduling.prepare`` on ``SimulatedTestCell(seed)``.
+
+    Same calls in the same order as ``run_cycle("gain-scheduling", seed=seed)``: start the
+    cell, then ``step_tests(100, 100, speed_rpm=centre)`` for 1300, 1500, ..., 2100 rpm.
+    Note that ``step_tests(speed_rpm=c)`` runs the throttle test at ``c + 100`` rpm and steps
+    the speed reference ``c + 100 -> c`` (IDENT's convention with ``c`` as the base), so the
+    strategy's bands are tested 100 rpm above their centres (reported to the strategies
+    owner; ``ch3.bands`` tests at the centre).  Returns a tuple of :class:`BandTest`.
+    """
+    from tuken.hardware import SimulatedTestCell
+    from tuken.ident import identify_step
+    out = []
+    with SimulatedTestCell(seed=int(seed)) as cell:
+        cell.startup()
+        for c in BAND_CENTRES_RPM:
+            rt, rs = cell.step_tests(100.0, 100.0, speed_rpm=c)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                it = identify_step(rt.y, 100.0, step_index=rt.step_index, h=rt.h, models=(2, 3))
+                isp = identify_step(rs.y, 100.0, step_index=rs.step_index, h=rs.h, models=(2, 3))
+            out.append(BandTest(c, rt, rs, it, isp))
+    return tuple(out)
+
+
+@dataclass(frozen=True, eq=False)
+class Convergence:
+    """Recursive estimate of one model over a step record (Fig 6.5).
+
+    ``t_s``: time after the step (s) of each update; ``theta``: (N, p) estimates after
+    each update; ``names``: parameter names; ``final``: the last estimate; ``batch``:
+    the batch least-squares solution of the same regression (the identified model);
+    ``tolerance``: relative band that defines convergence; ``converged_s``: first time
+    after which every parameter stays within ``tolerance`` of ``final``; ``seed``,
+    ``kind``, ``model``, ``delay_s``.
+    """
+
+    t_s: np.ndarray
+    theta: np.ndarray
+    names: tuple
+    final: np.ndarray
+    batch: np.ndarray
+    tolerance: float
+    converged_s: float
+    seed: int
+    kind: str
+    model: int
+    delay_s: float
+
+    @property
+    def converged_samples(self) -> int:
+        """Samples (50 Hz) after the step until convergence."""
+        return int(round(self.converged_s / 0.02))
+
+    def plot(self):
+        from tuken.plots.ch6 import fig_6_5
+        return fig_6_5(self)
+
+
+@lru_cache(maxsize=8)
+def convergence(seed: int = SEED, kind: str = "throttle", model: int = 2, tolerance: float = 0.05,
+                lam: float = 1.0) -> Convergence:
+    """U-D RLS (``tuken.ident.UDRLS``, P(0) = 1e10 I, forgetting ``lam``) on the PMF
+    regression (Appendix A, FOH output moments, exact step-input moments, Poisson pole 1)
+    of ``model`` at the delay ``identify_step`` found, over the seed's ``kind`` record.
+
+    The regression is the one ``identify_step(method="pmf")`` solves in batch, so the
+    recursive estimate ends at the identified model (``batch``); the trajectory shows how
+    fast it gets there (Section 6.1: "converged in less than 250 samples", "at three
+    seconds").  Raises ValueError for an unknown ``kind`` or ``model``.
+    """
+    from tuken.ident import UDRLS, batch_least_squares, pmf_moments, siso_regression, step_moments
+    from tuken.ident.models import MODEL_STRUCTURES
+    if kind not in ("throttle", "speed"):
+        raise ValueError(f"kind must be 'throttle' or 'speed', got {kind!r}")
+    if model not in MODEL_STRUCTURES:
+        raise ValueError(f"model must be one of 1..6, got {model!r}")
+    if not 0 < tolerance < 1:
+        raise ValueError("tolerance must be a fraction between 0 and 1")
+    test = idle_test(seed)
+    rec = test.throttle if kind == "throttle" else test.speed
+    res = test.ident_throttle if kind == "throttle" else test.ident_speed
+    cand = res.candidate(model)
+    y = np.asarray(rec.y, float)
+    h, k0 = float(rec.h), int(rec.step_index)
+    t = h * np.arange(y.size)
+    t_step = (k0 - 1) * h
+    yb = y - float(np.mean(y[:k0]))
+    n, m = MODEL_STRUCTURES[model]
+    ymom = pmf_moments(yb, h, 1.0, order=3, hold="foh")
+    umom = step_moments(res.amplitude, t_step + cand.delay_s, t, 1.0, order=n)
+    target, Phi = siso_regression(model, ymom[: n + 1], umom, 1.0)
+    win = np.flatnonzero(t >= t_step - 1e-12)
+    est = UDRLS(n + m + 1, p0=1e10, lam=lam)
+    traj = np.empty((win.size, n + m + 1))
+    for i, j in enumerate(win):
+        est.update(Phi[j], target[j])
+        traj[i] = est.theta
+    final = traj[-1].copy()
+    batch = batch_least_squares(Phi[win], target[win])
+    ts = t[win] - t_step
+    off = np.any(np.abs(traj - final) > tolerance * np.abs(final), axis=1)
+    last_off = int(np.flatnonzero(off)[-1]) if off.any() else -1
+    conv = float(ts[last_off + 1]) if last_off + 1 < ts.size else math.nan
+    names = tuple(f"a_{i}" for i in range(1, n + 1)) + tuple(f"b_{j}" for j in range(1, m + 2))
+    return Convergence(ts, traj, names, final, np.asarray(batch, float), float(tolerance), conv, int(seed),
+                       kind, int(model), float(cand.delay_s))
+
+
+def campaign_items(strategy: str) -> dict:
+    """{(quantity, statistic): array over the completed runs} of a cached campaign."""
+    from tuken.run import REGRESSION_ITEMS, load_campaign_results
+    d = load_campaign_results(f"campaign_{strategy}")
+    out = {}
+    for q, s in REGRESSION_ITEMS:
+        v = np.array([r["regression"].get(f"{q}_{s}") for r in d["runs"] if r["completed"]], dtype=float)
+        out[(q, s)] = v[np.isfinite(v)]
+    return out
+
+
+def campaign_stats(strategy: str) -> dict:
+    """Cached campaign summary: ``n``, ``n_valid``, ``n_completed``, ``seeds``, ``reasons``
+    (seed -> list), ``items`` (as :func:`campaign_items`), ``mean``/``sd`` (ddof 1) per item."""
+    from tuken.run import load_campaign_results
+    d = load_campaign_results(f"campaign_{strategy}")
+    items = campaign_items(strategy)
+    return {"n": int(d["n"]), "n_valid": int(sum(bool(r["valid"]) for r in d["runs"])),
+            "n_completed": int(sum(bool(r["completed"]) for r in d["runs"])), "seeds": list(d["seeds"]),
+            "reasons": {int(r["seed"]): list(r["reasons"]) for r in d["runs"]}, "items": items,
+            "mean": {k: float(v.mean()) for k, v in items.items()},
+            "sd": {k: float(v.std(ddof=1)) for k, v in items.items()}}
+
+
+# ----------------------------------------------------------------------------- helpers
+def _hu(v) -> float:
+    return reference.half_unit(v)
+
+
+def _coef_dict(c) -> dict:
+    """Candidate -> {T, a_1.., b_1.., SSE} in the printed tables' naming."""
+    d = {"T": float(c.delay_s), "SSE": float(c.sse)}
+    for i, v in enumerate(c.den[1:], 1):
+        d[f"a_{i}"] = float(v)
+    for j, v in enumerate(c.num, 1):
+        d[f"b_{j}"] = float(v)
+    return d
+
+
+def _b_rows(table: str, case: int) -> list:
+    return [r for r in reference.load(table).as_dicts() if r["case"] == case]
+
+
+# ----------------------------------------------------------------------------- Tables 6.1 / 6.3
+def _model_table(tab: str, btab: str, delay_key: str, attr: str, name: str) -> ComparisonTable:
+    test = idle_test()
+    res = getattr(test, attr)
+    rows = []
+    for pr in reference.load(tab).as_dicts():
+        case = pr["case"]
+        c = _coef_dict(res.candidate(case))
+        brows = _b_rows(btab, case)
+        for key in ("T",) + _KEYS_1 + ("SSE",):
+            pkey = delay_key if key == "T" else key
+            p = pr[pkey]
+            if p is None:
+                continue
+            bkey = "T_f" if key == "T" else key          # Appendix B calls both delays T_f
+            bvals = [b[bkey] for b in brows if b[bkey] is not None]
+            if bvals:
+                tol = max(max(abs(v - p) for v in bvals), _hu(p))
+                why = f"tolerance: farthest of the {len(bvals)} model-{case} tests of Table {btab}"
+            else:
+                tol = max(_TOL_NO_B * abs(p), _hu(p))
+                why = f"no model-{case} test in Table {btab}: tolerance 10 %"
+            if case in (2, 3):
+                why += "; the cell is calibrated to this second-order model"
+            else:
+                why += ("; the cell is calibrated to the second-order model only: a first-order fit's "
+                        "coefficients follow from it" if case == 1 else
+                        "; the cell is calibrated to the second-order model only, third-order "
+                        "coefficients are not expected to match")
+            unit = "s" if key == "T" else ""
+            label = f"{name} model {case}: {'delay ' + delay_key if key == 'T' else key}"
+            rows.append(Comparison(f"Table {tab}", label, p, c[key], tol, unit=unit, partly_factor=2.0,
+                                   reason=why))
+    return ComparisonTable(f"Table {tab}: {name} models 1-6, printed vs the simulated cell (seed {SEED})",
+                           tuple(rows),
+                           note=f"simulated test cell, seed {SEED}, one-shot step tests (the records one-shot "
+                                f"run seed {SEED} designs from), identify_step 'pmf'; tolerance: the "
+                                f"dissertation's own test-to-test scatter (Table {btab}), 10 % where Table "
+                                f"{btab} has no test of that structure; partly within twice")
+
+
+def table_6_1() -> ComparisonTable:
+    """Table 6.1: throttle-torque models 1-6 (seed 0) per coefficient."""
+    return _model_table("6.1", "B.1", "T_f", "ident_throttle", "throttle-torque")
+
+
+def table_6_3() -> ComparisonTable:
+    """Table 6.3: speed-torque models 1-6 (seed 0) per coefficient."""
+    return _model_table("6.3", "B.2", "T_d", "ident_speed", "speed-torque")
+
+
+def _match(printed, computed):
+    """Assign each printed root a distinct computed root minimising the total distance."""
+    printed, computed = list(printed), list(computed)
+    if len(computed) < len(printed):
+        return None
+    best, best_d = None, math.inf
+    for perm in permutations(range(len(computed)), len(printed)):
+        d = sum(abs(printed[i] - computed[j]) for i, j in enumerate(perm))
+        if d < best_d:
+            best, best_d = perm, d
+    return [computed[j] for j in best]
+
+
+def _roots_table(tab: str, attr: str, name: str) -> ComparisonTable:
+    res = getattr(idle_test(), attr)
+    rows = []
+    for pr in reference.load(tab).as_dicts():
+        c = res.candidate(pr["case"])
+        for what, printed, comp in (("pole", pr["poles"], c.poles), ("zero", pr["zeros"], c.zeros)):
+            allp = [complex(z) for z in printed]
+            if not allp:
+                continue
+            got = _match(allp, [complex(z) for z in comp])
+            for i, p in enumerate(allp):
+                if p.imag < 0:
+                    continue
+                g = got[i] if got is not None else complex(math.nan, math.nan)
+                tol = 0.15 * abs(p)
+                lab = f"{name} model {pr['case']}: {what} {p.real:g}{'' if p.imag == 0 else f'±{p.imag:g}j'}"
+                why = f"nearest {what} of the cell's model {pr['case']} (seed {SEED})"
+                if got is None:
+                    why = f"the cell's model {pr['case']} has fewer {what}s than printed"
+                elif p.imag == 0 and abs(g.imag) > 1e-9:
+                    why += f": a complex pair {g.real:.3g}±{abs(g.imag):.3g}j where a real {what} is printed"
+                rows.append(Comparison(f"Table {tab}", lab + " (real part)", p.real, g.real, tol,
+                                       partly_factor=2.0, reason=why))
+                if p.imag != 0:
+                    rows.append(Comparison(f"Table {tab}", lab + " (imaginary part)", p.imag, abs(g.imag), tol,
+                                           partly_factor=2.0, reason=why))
+    return ComparisonTable(f"Table {tab}: {name} poles and zeros, printed vs the simulated cell (seed {SEED})",
+                           tuple(rows), note="each printed root matched to the nearest computed root of the same "
+                                             "model; tolerance 15 % of the printed root's modulus, partly 30 %; "
+                                             "whether the printed roots follow from the printed coefficients is "
+                                             "checked on the errata page (errata-table6.2-6.4-roots)")
+
+
+def table_6_2() -> ComparisonTable:
+    """Table 6.2: poles and zeros of the throttle-torque models (seed 0)."""
+    return _roots_table("6.2", "ident_throttle", "throttle-torque")
+
+
+def table_6_4() -> ComparisonTable:
+    """Table 6.4: poles and zeros of the speed-torque models (seed 0)."""
+    return _roots_table("6.4", "ident_speed", "speed-torque")
+
+
+def selected_models() -> ComparisonTable:
+    """Footnote c of Tables 6.1/6.3 (selected model 5) and the SSE ranking claims of Section 6.1."""
+    t = idle_test()
+    rows = []
+    for tab, attr, name in (("6.1", "ident_throttle", "throttle-torque"), ("6.3", "ident_speed", "speed-torque")):
+        res = getattr(t, attr)
+        sel = res.best.model if res.best is not None else math.nan
+        rows.append(Comparison(f"Table {tab}", f"{name}: model selected by the smallest SSE (footnote c)", 5,
+                               float(sel), 0.5, partly_factor=1.0,
+                               reason="parest's smallest-SSE rule over models 1-6 on the cell's seed-0 record; "
+                                      "the strategies use model 2 (finding S11)"))
+        c1, c2 = res.candidate(1), res.candidate(2)
+        p = reference.load(tab).as_dicts()
+        rows.append(Comparison(f"Table {tab}", f"{name}: SSE of model 1 / SSE of model 2 (first order 'not "
+                               "suitable')", p[0]["SSE"] / p[1]["SSE"], c1.sse / c2.sse, 0.5, relative=True,
+                               partly_factor=2.0, reason="ratio of the cell's model-1 and model-2 SSE; the "
+                                                         "claim holds if it is well above 1"))
+    return ComparisonTable("Tables 6.1/6.3: which model the SSE search selects (seed 0)", tuple(rows),
+                           note="selected model: exact match required; SSE ratio: relative tolerance 50 %, "
+                                "partly within 100 %")
+
+
+# ----------------------------------------------------------------------------- Tables 6.5-6.7
+_QNAMES = {"speed": "speed", "torque": "torque", "bhp": "power"}
+_SNAMES = {"SE": "se", "m": "m", "r2": "r2", "b": "b"}
+
+
+def _campaign_table(tab: str) -> ComparisonTable:
+    strategy = CAMPAIGNS[tab]
+    st = campaign_stats(strategy)
+    rows = []
+    for pr in reference.load(tab).as_dicts():
+        key = (_QNAMES[pr["variable"]], _SNAMES[pr["statistic"]])
+        unit = pr["unit"] or ""
+        n = len(st["items"][key])
+        label = f"{pr['variable']} {pr['statistic']}"
+        rows.append(Comparison(f"Table {tab}", f"{label}: mean", pr["mean"], st["mean"][key],
+                               max(2 * pr["sd"], _hu(pr["mean"])), unit=unit, partly_factor=2.5,
+                               reason=f"{strategy}, simulated test cell, seeds 0-9 ({n} completed runs); "
+                                      "tolerance two printed sd"))
+        rows.append(Comparison(f"Table {tab}", f"{label}: standard deviation", pr["sd"], st["sd"][key],
+                               0.5, relative=True, unit=unit, partly_factor=2.0,
+                               reason=f"sample sd over the {n} completed runs"))
+    return ComparisonTable(f"Table {tab}: {strategy} campaign, printed vs simulated (seeds 0-9)", tuple(rows),
+                           note="cached campaign tuken/data/results/campaign_" + strategy + ".json; means: "
+                                "tolerance two printed standard deviations, partly five; sd: relative "
+                                "tolerance 50 %, partly 100 %")
+
+
+def table_6_5() -> ComparisonTable:
+    """Table 6.5: one-shot without zero cancellation, ten cached seeds."""
+    return _campaign_table("6.5")
+
+
+def table_6_6() -> ComparisonTable:
+    """Table 6.6: one-shot with zero cancellation, ten cached seeds (completed runs only)."""
+    return _campaign_table("6.6")
+
+
+def table_6_7() -> ComparisonTable:
+    """Table 6.7: gain scheduling, ten cached seeds."""
+    return _campaign_table("6.7")
+
+
+def valid_counts() -> ComparisonTable:
+    """Valid tests out of ten (Sections 6.1, 6.2) against the cached campaigns."""
+    rows = []
+    for strategy, claim, where in (("one-shot", "no_cancel_valid_tests", "Section 6.1"),
+                                   ("one-shot-cancel", "zero_cancel_valid_tests", "Section 6.1"),
+                                   ("gain-scheduling", "gain_schedule_valid_tests", "Section 6.2")):
+        st = campaign_stats(strategy)
+        bad = {s: r for s, r in st["reasons"].items() if r}
+        why = "; ".join(f"seed {s}: {r[0]}" for s, r in list(bad.items())[:3])
+        if len(bad) > 3:
+            why += f"; ... ({len(bad)} invalid, {st['n'] - st['n_completed']} stopped early)"
+        rows.append(Comparison(where, f"{strategy}: valid tests of 10 (Table 5.1)", reference.claim(claim),
+                               float(st["n_valid"]), 0.5, partly_factor=3.0, unit="tests",
+                               reason=why or "every seed valid"))
+    return ComparisonTable("Sections 6.1-6.2: valid tests out of ten", tuple(rows),
+                           note="cached campaigns, seeds 0-9; tolerance half a test, partly within one test")
+
+
+def one_shot_designs() -> ComparisonTable:
+    """Section 6.1 on the ten one-shot designs: zeros of B(z), the feedforward kind, the observer zero.
+
+    From the designs stored with each run of the cached one-shot campaign (seeds 0-9,
+    ``strategy_info["design"]``): ``b_z`` (the throttle model sampled at the run's control
+    period), the feedforward compensator's kind and the observer zero ``a_o`` the modified
+    search chose.
+    """
+    from tuken.run import load_campaign_results
+    d = load_campaign_results("campaign_one-shot")
+    des = [r["strategy_info"]["design"] for r in d["runs"]]
+    zeros = np.array([np.roots(x["b_z"])[0].real if len(x["b_z"]) == 2 else np.nan for x in des])
+    a_o = np.array([x["a_o"] for x in des])
+    n_cancel = sum(x["feedforward"]["kind"] == "cancellation" for x in des)
+    n_inside = int(np.sum(np.abs(zeros) < 1))
+    zr = ", ".join(f"{z:.2f}" for z in zeros)
+    rows = [
+        Comparison("Section 6.1", "tests with every zero of B(z) inside the unit circle (of 10)", 10.0,
+                   float(n_inside), 0.5, partly_factor=3.0, unit="tests", reason=f"zeros of B(z): {zr}"),
+        Comparison("Section 6.1", "tests with the perfect-cancellation feedforward (of 10)", 10.0, float(n_cancel),
+                   0.5, partly_factor=3.0, unit="tests", reason="feedforward kind of each stored design"),
+        Comparison("Section 6.1", "smallest |zero of B(z)| (text: zeros between 0.3 and 0.8)",
+                   reference.claim("feedforward_zero_min"), float(np.min(np.abs(zeros))), 0.05, partly_factor=2.0,
+                   reason="the cell's zeros sit at -0.73..-0.82, near Eq 6.1's -0.79: one zero of a sampled "
+                          "second-order-plus-delay model, always negative; the text's 0.3 has no counterpart"),
+        Comparison("Section 6.1", "largest |zero of B(z)|", reference.claim("feedforward_zero_max"),
+                   float(np.max(np.abs(zeros))), 0.05, partly_factor=2.0, reason="as above"),
+        Comparison("Section 6.1", "smallest observer zero a_o of the ten designs (text: 0.3-0.5)",
+                   reference.claim("observer_zero_min"), float(a_o.min()), 0.05, partly_factor=2.0,
+                   reason="the modified search starts at a_o = 0 and stops at the first acceptable R; for the "
+                          "cell's second-order models R is already stable there"),
+        Comparison("Section 6.1", "largest observer zero a_o of the ten designs", reference.claim("observer_zero_max"),
+                   float(a_o.max()), 0.05, partly_factor=2.0, reason="as above"),
+    ]
+    return ComparisonTable("Section 6.1: the ten one-shot designs (cached campaign, seeds 0-9)", tuple(rows),
+                           note="counts: tolerance half a test, partly within one; zero and observer ranges: "
+                                "tolerance 0.05, partly 0.10")
+
+
+# ----------------------------------------------------------------------------- Tables 6.8-6.11
+def _b3_scatter(btab: str, key: str) -> float:
+    rows = _b_rows(btab, 3)
+    if key in ("K", "xi", "omega_n"):
+        vals = [_derived(r["a_1"], r["a_2"], r["b_2"])[key] for r in rows]
+    else:
+        vals = [r[key] for r in rows]
+    mu = float(np.mean(vals))
+    return max(abs(v - mu) for v in vals)
+
+
+def _derived(a1, a2, b2) -> dict:
+    return {"K": b2 / a2, "xi": a1 / (2 * math.sqrt(a2)), "omega_n": math.sqrt(a2)}
+
+
+def _band_table(tab: str, btab: str, delay_key: str, attr: str, name: str, derived: bool) -> ComparisonTable:
+    bands = gain_scheduling_bands()
+    rows = []
+    keys = ("K", "xi", "omega_n") if derived else ("T", "a_1", "a_2", "b_1", "b_2", "SSE")
+    for pr, bt in zip(reference.load(tab).as_dicts(), bands):
+        c = getattr(bt, attr).candidate(3)
+        cd = _coef_dict(c)
+        cd.update(_derived(cd["a_1"], cd["a_2"], cd["b_2"]))
+        for key in keys:
+            pkey = delay_key if key == "T" else key
+            p = pr[pkey]
+            tol = max(_b3_scatter(btab, "T_f" if key == "T" else key), _hu(p))
+            extra = ""
+            if tab == "6.11" and key == "omega_n" and pr["speed_high"] == 2200:
+                extra = "; the printed 1.442 is a misprint (sqrt(5.99) = 2.447, errata)"
+            rows.append(Comparison(f"Table {tab}", f"{name} {pr['speed_low']}-{pr['speed_high']} rpm: "
+                                   f"{'delay ' + delay_key if key == 'T' else key}", p, cd[key], tol,
+                                   unit="s" if key == "T" else "", partly_factor=2.0,
+                                   reason=f"model 3 of band {bt.centre_rpm:.0f} rpm, gain-scheduling "
+                                          f"preparation seed {SEED}" + extra))
+    what = "K, damping, natural frequency" if derived else "model-3 parameters"
+    return ComparisonTable(f"Table {tab}: {name} {what} per speed band, printed vs simulated (seed {SEED})",
+                           tuple(rows),
+                           note=f"one gain-scheduling preparation on the simulated test cell, seed {SEED}; "
+                                f"tolerance: the scatter of the dissertation's idle model-3 tests (Table {btab}) "
+                                "about their mean; partly within twice")
+
+
+def table_6_8() -> ComparisonTable:
+    """Table 6.8: throttle-torque model 3 per band (gain-scheduling preparation, seed 0)."""
+    return _band_table("6.8", "B.1", "T_f", "ident_throttle", "throttle-torque", False)
+
+
+def table_6_9() -> ComparisonTable:
+    """Table 6.9: speed-torque model 3 per band (seed 0)."""
+    return _band_table("6.9", "B.2", "T_d", "ident_speed", "speed-torque", False)
+
+
+def table_6_10() -> ComparisonTable:
+    """Table 6.10: throttle-torque K, damping, w_n per band (seed 0)."""
+    return _band_table("6.10", "B.1", "T_f", "ident_throttle", "throttle-torque", True)
+
+
+def table_6_11() -> ComparisonTable:
+    """Table 6.11: speed-torque K, damping, w_n per band (seed 0)."""
+    return _band_table("6.11", "B.2", "T_d", "ident_speed", "speed-torque", True)
+
+
+# ----------------------------------------------------------------------------- Fig 6.5
+def fig_6_5_claims() -> ComparisonTable:
+    """Section 6.1 on Fig 6.5: converged in < 250 samples, at three seconds (seed 0, model 2)."""
+    cv = convergence()
+    rows = [
+        Comparison("Section 6.1", "samples until the model-2 estimates converge (claim: fewer than 250)",
+                   reference.claim("convergence_samples_max"), float(cv.converged_samples), 50.0,
+                   partly_factor=2.0, unit="samples",
+                   fixed_status="reproduced" if cv.converged_samples < 250 else None,
+                   reason=f"U-D RLS, forgetting 1, throttle record seed {SEED}: every parameter within "
+                          f"{cv.tolerance:.0%} of its final value from then on; the claim is an upper bound, "
+                          "so any count below 250 reproduces it"),
+        Comparison("Section 6.1", "time after the step at which the estimates have converged",
+                   reference.claim("convergence_time_s"), cv.converged_s, 1.0, partly_factor=2.0, unit="s",
+                   reason="same run"),
+    ]
+    return ComparisonTable("Fig 6.5: convergence of the one-shot estimates (seed 0)", tuple(rows),
+                           note="tolerance one second (50 samples), partly within two")
+
+
+TABLES = {
+    "table6.1-cell-models": table_6_1,
+    "table6.2-cell-roots": table_6_2,
+    "table6.3-cell-models": table_6_3,
+    "table6.4-cell-roots": table_6_4,
+    "table6.1-6.3-selection": selected_models,
+    "fig6.5-convergence": fig_6_5_claims,
+    "table6.5-one-shot": table_6_5,
+    "table6.6-one-shot-cancel": table_6_6,
+    "table6.7-gain-scheduling": table_6_7,
+    "sec6.1-6.2-valid-tests": valid_counts,
+    "sec6.1-one-shot-designs": one_shot_designs,
+    "table6.8-bands-throttle": table_6_8,
+    "table6.9-bands-speed": table_6_9,
+    "table6.10-bands-throttle-derived": table_6_10,
+    "table6.11-bands-speed-derived": table_6_11,
+}

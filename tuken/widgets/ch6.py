@@ -1,0 +1,139 @@
+"""Chapter 6 widget: one shortened transient cycle under a chosen strategy and seed.
+
+Controls (issue 7, item 4): the strategy (``tuken.strategies.STRATEGY_NAMES``), the seed of the
+simulated test cell, the length of the shortened cycle (120-300 s of the 1199-s cycle, so a
+callback takes about a second) and the prefilter (1.45 or 6.5 rad/s, Section 6.6).  Shown:
+reference vs measured engine torque and speed, and the Table 5.1 items of the run (a shortened
+cycle is not a valid test length; the items show how well the strategy tracks, not a verdict
+on the test).
+
+:func:`run_short_cycle` does the work and returns a :class:`CycleView` (small, frozen, testable);
+:func:`cycle_widget` wraps it in ``ipywidgets.interactive`` (result in ``widget.result``, not
+auto-displayed).  Drawing calls ``plt.show()``, as a widget callback must.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tuken.strategies import STRATEGY_NAMES
+
+__all__ = ["CycleView", "run_short_cycle", "cycle_widget", "DURATIONS", "PREFILTERS"]
+
+DURATIONS = (120, 300)
+PREFILTERS = (1.45, 6.5)
+ITEMS = ("speed_se", "torque_se", "power_se", "speed_m", "torque_m", "power_m", "speed_r2", "torque_r2",
+         "power_r2", "speed_b", "torque_b", "power_b")
+
+
+@dataclass(frozen=True, eq=False)
+class CycleView:
+    """What one widget update ran: per-second reference and measured torque/speed, the Table 5.1
+    items (``items["torque_se"]`` ...), the items outside their limits, fallbacks and whether the
+    shortened run completed."""
+    strategy: str
+    seed: int
+    duration_s: int
+    prefilter_rad_s: float
+    time_s: np.ndarray
+    ref_torque_ftlb: np.ndarray
+    torque_ftlb: np.ndarray
+    ref_speed_rpm: np.ndarray
+    speed_rpm: np.ndarray
+    items: dict
+    failed: tuple
+    n_fallbacks: int
+    completed: bool
+    stop_text: str
+
+    def __repr__(self):
+        state = "completed" if self.completed else self.stop_text
+        return (f"CycleView({self.strategy}, seed {self.seed}, {self.duration_s} s, prefilter "
+                f"{self.prefilter_rad_s:g} rad/s: torque SE {self.items['torque_se']:.2f} ft-lb, "
+                f"m {self.items['torque_m']:.4f}, r2 {self.items['torque_r2']:.4f}; "
+                f"{len(self.failed)} items outside Table 5.1; {state})")
+
+
+def _check(strategy, seed, duration_s, prefilter):
+    if strategy not in STRATEGY_NAMES:
+        raise ValueError(f"strategy must be one of {STRATEGY_NAMES}, got {strategy!r}")
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    if not DURATIONS[0] <= duration_s <= DURATIONS[1]:
+        raise ValueError(f"duration_s must lie in {DURATIONS[0]}..{DURATIONS[1]} s, got {duration_s}")
+    if float(prefilter) not in PREFILTERS:
+        raise ValueError(f"prefilter must be one of {PREFILTERS} rad/s, got {prefilter}")
+
+
+def run_short_cycle(strategy: str = "one-shot", seed: int = 0, duration_s: int = 200, prefilter: float = 1.45,
+                    draw: bool = True) -> CycleView:
+    """Prepare ``strategy`` on ``SimulatedTestCell(seed=seed)`` and run the first ``duration_s``
+    seconds of the cycle (``tuken.run.run_cycle`` on ``cycle.segment``); optionally draw it."""
+    from tuken.cycle import denormalize
+    from tuken.run import run_cycle
+    _check(strategy, seed, duration_s, prefilter)
+    cycle = denormalize().segment(0, int(duration_s) + 1)
+    opts = {} if float(prefilter) == 1.45 else {"prefilter": float(prefilter)}
+    r = run_cycle(strategy, cycle=cycle, seed=int(seed), progress=False, cell_options=opts)
+    items = {}
+    for key in ITEMS:
+        q, s = key.split("_")
+        try:
+            items[key] = r.item(q, s)
+        except Exception:          # a run that stopped before any regression
+            items[key] = float("nan")
+    failed = tuple(r.reasons) if r.completed else (r.stop_text,)
+    view = CycleView(strategy, int(seed), int(duration_s), float(prefilter), np.asarray(r.time_s, float),
+                     np.asarray(r.reference.torque_ftlb, float), np.asarray(r.torque_ftlb, float),
+                     np.asarray(r.reference.speed_rpm, float), np.asarray(r.speed_rpm, float), items, failed,
+                     len(r.fallbacks), bool(r.completed), r.stop_text)
+    if draw:
+        import matplotlib.pyplot as plt
+        fig = _draw(view)
+        plt.show()
+        plt.close(fig)
+    return view
+
+
+def _draw(v: CycleView):
+    import matplotlib.pyplot as plt
+    fig, (at, asp) = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
+    at.plot(v.time_s, v.ref_torque_ftlb, "k", lw=0.7, label="reference")
+    at.plot(v.time_s, v.torque_ftlb, "C1", lw=0.7, label="measured")
+    at.set_ylabel("engine torque (ft-lb)")
+    asp.plot(v.time_s, v.ref_speed_rpm, "k", lw=0.7, label="reference")
+    asp.plot(v.time_s, v.speed_rpm, "C0", lw=0.7, label="measured")
+    asp.set_ylabel("speed (rpm)")
+    asp.set_xlabel("cycle time (s)")
+    for a in (at, asp):
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8, loc="upper right")
+    it = v.items
+    txt = (f"torque: SE {it['torque_se']:.2f} ft-lb, m {it['torque_m']:.4f}, r² {it['torque_r2']:.4f}, "
+           f"b {it['torque_b']:.2f} | power SE {it['power_se']:.2f} BHP | {len(v.failed)} items outside Table 5.1")
+    at.set_title(f"{v.strategy}, simulated test cell, seed {v.seed}, first {v.duration_s} s, prefilter "
+                 f"{v.prefilter_rad_s:g} rad/s\n{txt}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def cycle_widget(strategy: str = "one-shot", seed: int = 0, duration_s: int = 200, prefilter: float = 1.45):
+    """``ipywidgets.interactive`` around :func:`run_short_cycle`.
+
+    Children: ``strategy`` dropdown, ``seed`` slider (0-9), ``duration`` slider (120-300 s, step 30),
+    ``prefilter`` toggle (1.45 / 6.5 rad/s), then the output.  ``widget.result`` is the latest
+    :class:`CycleView`."""
+    import ipywidgets as W
+    _check(strategy, seed, duration_s, prefilter)
+    style = {"description_width": "initial"}
+    controls = dict(
+        strategy=W.Dropdown(options=list(STRATEGY_NAMES), value=strategy, description="strategy"),
+        seed=W.IntSlider(value=seed, min=0, max=9, step=1, description="seed", continuous_update=False),
+        duration_s=W.IntSlider(value=duration_s, min=DURATIONS[0], max=DURATIONS[1], step=30,
+                               description="cycle length [s]", continuous_update=False, style=style),
+        prefilter=W.ToggleButtons(options=list(PREFILTERS), value=float(prefilter), description="prefilter rad/s",
+                                  style=style),
+        draw=W.fixed(True),
+    )
+    return W.interactive(run_short_cycle, **controls)
