@@ -8,9 +8,13 @@ parts:
       - file: notebooks/ch4_parameter_estimation
       - file: notebooks/ch5_1_epa_cycle
       - file: notebooks/ch5_controller_design
+      - file: notebooks/ch6_1_self_tuning
+      - file: notebooks/ch6_2_adaptive_comparison
+      - file: notebooks/ch7_conclusions
   - caption: Appendices
     chapters:
       - file: notebooks/appendix_a_regressions
+      - file: notebooks/appendix_b_tables
       - file: book/appendix_c_fortran_map
   - caption: Reproduction
     chapters:

@@ -13,7 +13,8 @@ from ..scorecard import ComparisonTable
 
 #: modules that contribute comparison groups; each exposes ``TABLES``: name -> function, and may
 #: expose ``SCORECARD`` (a subset of the names) when some of its tables are evidence, not reproductions
-MODULES = ("tuken.reproduce.ch3", "tuken.reproduce.ch4", "tuken.reproduce.sec5_1", "tuken.reproduce.ch5", "tuken.reproduce.ch6_adaptive",
+MODULES = ("tuken.reproduce.ch3", "tuken.reproduce.ch4", "tuken.reproduce.sec5_1", "tuken.reproduce.ch5", "tuken.reproduce.ch6_selftuning",
+           "tuken.reproduce.ch6_adaptive",
            "tuken.reproduce.errata")
 
 

@@ -52,7 +52,17 @@ Status rules (also in each table's note):
   ten-sample sd is about 24 %), ``partly`` within 100 %.
 * Valid-test counts: tolerance half a test; ``partly`` within one test.
 * Fig 6.5 claims: converged within 250 samples / at three seconds after the step:
-  tolerance one second (50 samples), partly within two.
+  tolerance one second (50 samples), partly within two (the sample count is an upper bound:
+  any count below 250 reproduces it).
+
+Findings (``notes/findings_ch6_selftuning.md``): C1 Tables 6.1/6.3's "particular run" is
+test 9 of Tables B.1/B.2; C2 the observer search keeps a_o = 0 for every second-order
+design (text: 0.3-0.5); C3 the zeros of B(z) sit at -0.73..-0.82, not "between 0.3 and
+0.8"; C4 the listing's all-model search picks a degenerate model 6 on seed 0 and the run
+stops at 3.7 s (S11); C5 zero cancellation is worse (holds: 0/10 valid); C6 gain scheduling
+raises the torque/power slopes but also their SE (partly holds); C7 the Fig 6.5 convergence
+claims hold; C8 ``GainScheduling.prepare`` tests each band 100 rpm above its centre; C9 the
+cell's speed loop is tighter than the 1991 one.
 """
 from __future__ import annotations
 
@@ -110,11 +120,10 @@ def gain_scheduling_bands(seed: int = SEED) -> tuple:
     """The five band step tests of ``GainScheduling.prepare`` on ``SimulatedTestCell(seed)``.
 
     Same calls in the same order as ``run_cycle("gain-scheduling", seed=seed)``: start the
-    cell, then ``step_tests(100, 100, speed_rpm=centre)`` for 1300, 1500, ..., 2100 rpm.
-    Note that ``step_tests(speed_rpm=c)`` runs the throttle test at ``c + 100`` rpm and steps
-    the speed reference ``c + 100 -> c`` (IDENT's convention with ``c`` as the base), so the
-    strategy's bands are tested 100 rpm above their centres (reported to the strategies
-    owner; ``ch3.bands`` tests at the centre).  Returns a tuple of :class:`BandTest`.
+    cell, then ``step_tests(100, 100, speed_rpm=centre - 100)`` for centres 1300, 1500, ...,
+    2100 rpm: ``step_tests``' ``speed_rpm`` is IDENT's base speed, so the throttle test runs at the
+    band centre and the speed reference steps from the centre down to ``centre - 100``, as IDENT
+    does at idle (test at 1300, step to 1200 rpm).  Returns a tuple of :class:`BandTest`.
     """
     from tuken.hardware import SimulatedTestCell
     from tuken.ident import identify_step
@@ -122,7 +131,7 @@ def gain_scheduling_bands(seed: int = SEED) -> tuple:
     with SimulatedTestCell(seed=int(seed)) as cell:
         cell.startup()
         for c in BAND_CENTRES_RPM:
-            rt, rs = cell.step_tests(100.0, 100.0, speed_rpm=c)
+            rt, rs = cell.step_tests(100.0, 100.0, speed_rpm=c - 100.0)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
                 it = identify_step(rt.y, 100.0, step_index=rt.step_index, h=rt.h, models=(2, 3))

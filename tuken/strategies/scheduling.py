@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from .base import Action, ONESHOT_LIMITS, RSTLaw, Sample, Strategy, Timing, control_timing, interp_poly_sets
-from .oneshot import DEFAULT_MODELS, OneShotDesign, identify_cell
+from .oneshot import DEFAULT_MODELS, SPEED_STEP, OneShotDesign, identify_cell
 
 __all__ = ["GainScheduling", "BANDS_RPM"]
 
@@ -61,8 +61,12 @@ class GainScheduling(Strategy):
     def prepare(self, cell, rng=None) -> None:
         ident = []
         for c in self.centres:
-            gp, gd, _ = identify_cell(cell, speed_rpm=float(c), models=self.models, method=self.method,
-                                      **self.ident_options)
+            # step_tests' speed_rpm is IDENT's base speed: the throttle test runs 100 rpm above it
+            # and the speed step comes down to it.  Centre the throttle test on the band, as IDENT
+            # does at idle (base 1200, test at 1300 rpm); passing the centre itself ran every
+            # band's throttle test 100 rpm high (finding C8).
+            gp, gd, _ = identify_cell(cell, speed_rpm=float(c) - SPEED_STEP, models=self.models,
+                                      method=self.method, **self.ident_options)
             ident.append((gp, gd))
         kps = [int(round(gp.delay_s / 0.02)) for gp, _ in ident]
         fs, kdel = control_timing(int(np.median(kps)))
