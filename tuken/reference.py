@@ -232,7 +232,8 @@ class PrintedTable:
         def cell(v, c):
             text = esc(_fmt(v, c))
             # LaTeX columns are typeset by MathJax in the book: delimit them as inline math
-            return f"\\({text}\\)" if c.type == "latex" and v is not None else _inline_math(text)
+            is_tex = c.type == "latex" or c.name == "latex"
+            return f"\\({text}\\)" if is_tex and v is not None else _inline_math(text)
 
         head = "".join(f"<th>{esc(c.heading)}</th>" for c in self.columns)
         body = "".join(

@@ -15,7 +15,7 @@ from ..scorecard import ComparisonTable
 #: expose ``SCORECARD`` (a subset of the names) when some of its tables are evidence, not reproductions
 MODULES = ("tuken.reproduce.ch3", "tuken.reproduce.ch4", "tuken.reproduce.sec5_1", "tuken.reproduce.ch5", "tuken.reproduce.ch6_selftuning",
            "tuken.reproduce.ch6_adaptive",
-           "tuken.reproduce.errata")
+           "tuken.reproduce.errata", "tuken.reproduce.coverage")
 
 
 def all_tables(modules=MODULES) -> dict[str, ComparisonTable]:
