@@ -56,6 +56,15 @@ def _check_lam(lam):
         raise ValueError(f"forgetting factor lam must be in (0, 1], got {lam!r}")
 
 
+def _check_init(n, p0, lam, form):
+    _check_n(n)
+    if not (np.isfinite(p0) and p0 > 0):
+        raise ValueError(f"p0 must be a positive number, got {p0!r}")
+    _check_lam(lam)
+    if form not in _FORMS:
+        raise ValueError(f"form must be one of {_FORMS}, got {form!r}")
+
+
 def ud_update(U: list, D: list, theta: list, phi: list, err: float, lam: float = 1.0) -> None:
     """One Bierman-Thornton U-D measurement update, in place, on plain Python lists.
 
@@ -115,12 +124,7 @@ class UDRLS:
     """
 
     def __init__(self, n: int, p0: float = 1e10, lam: float = 1.0, theta0=None, form: str = "rud"):
-        _check_n(n)
-        if not (np.isfinite(p0) and p0 > 0):
-            raise ValueError(f"p0 must be a positive number, got {p0!r}")
-        _check_lam(lam)
-        if form not in _FORMS:
-            raise ValueError(f"form must be one of {_FORMS}, got {form!r}")
+        _check_init(n, p0, lam, form)
         self.n, self.lam, self.form = int(n), float(lam), form
         self._D = [float(p0)] * self.n
         self._U = [[1.0 if i == j else 0.0 for j in range(self.n)] for i in range(self.n)]
@@ -199,12 +203,7 @@ class CovarianceRLS:
     """
 
     def __init__(self, n: int, p0: float = 1e10, lam: float = 1.0, theta0=None, form: str = "eq5.32"):
-        _check_n(n)
-        if not (np.isfinite(p0) and p0 > 0):
-            raise ValueError(f"p0 must be a positive number, got {p0!r}")
-        _check_lam(lam)
-        if form not in _FORMS:
-            raise ValueError(f"form must be one of {_FORMS}, got {form!r}")
+        _check_init(n, p0, lam, form)
         self.n, self.lam, self.form = int(n), float(lam), form
         self.P = float(p0) * np.eye(self.n)
         self.theta = np.zeros(self.n) if theta0 is None else np.asarray(theta0, dtype=float).copy()
