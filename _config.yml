@@ -4,7 +4,7 @@ copyright: "2026"
 only_build_toc_files: true
 # ".*" is needed: only_build_toc_files globs with "**", which skips hidden folders that Sphinx
 # still reads (.pytest_cache/README.md would break -W). No root _static/ folder (JB1 injects its JS).
-exclude_patterns: [_build, _vendor, ".*", "**/.ipynb_checkpoints", "*.egg-info", tests, tuken, benchmarks, notes, README.md, runs]
+exclude_patterns: [_build, _vendor, ".*", "**/.ipynb_checkpoints", "*.egg-info", tests, tuken, benchmarks, book/findings, README.md, runs]
 
 execute:
   execute_notebooks: cache

@@ -7,7 +7,7 @@ Two kinds of test:
   correctly (roots vs polynomials, derived tables vs their inputs, means vs
   per-test values, controller polynomials vs the Diophantine equation).
   Where the DISSERTATION itself is inconsistent the test asserts the size of
-  the documented discrepancy (see notes/findings_printed.md), so a typing
+  the documented discrepancy (see book/findings/findings_printed.md), so a typing
   error or a "fix" of a printed number fails the suite.
 
 Tolerances are rounding bounds from the printed digits (PrintedNumber.half_unit)
@@ -373,7 +373,7 @@ def test_model_tables_have_the_structure_of_their_case(tid):
 
 
 # (case, "poles"/"zeros", printed root) -> |computed - printed| for the roots that do
-# not agree with Table 6.1/6.3 within rounding. See notes/findings_printed.md.
+# not agree with Table 6.1/6.3 within rounding. See book/findings/findings_printed.md.
 ROOT_DISCREPANCIES = {
     "6.2": {(4, "poles", -16.0): 0.081, (5, "poles", complex(-1.59, 1.56)): 0.050,
             (5, "poles", complex(-1.59, -1.56)): 0.050, (5, "zeros", -1.47): 0.010,
@@ -489,7 +489,7 @@ def test_table_6_9_b2_implied_by_table_6_11():
 B_FOR = {"m": "B.3", "SE": "B.4", "r2": "B.5", "b": "B.6"}
 AGG_FOR = {"one_shot": "6.5", "gain_scheduling": "6.7", "fully_adaptive": "6.12"}
 # (strategy, variable, statistic) -> mean(Appendix B column) - printed mean, where the
-# difference exceeds the printed rounding. See notes/findings_printed.md.
+# difference exceeds the printed rounding. See book/findings/findings_printed.md.
 MEAN_DISCREPANCIES = {
     ("one_shot", "torque", "m"): 0.0017, ("one_shot", "bhp", "m"): 0.0018,
     ("one_shot", "torque", "SE"): -0.311, ("one_shot", "bhp", "SE"): -0.0788,

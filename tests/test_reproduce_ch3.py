@@ -2,7 +2,7 @@
 
 If a change in ``tuken.plant``/``tuken.hardware`` (blocks, shipped calibration, procedures) or in
 ``tuken.ident`` moves a reproduced number across its tolerance, the corresponding assertion fails.
-Statuses follow ``notes/findings_plant.md`` and the rules in ``tuken/reproduce/ch3.py``.
+Statuses follow ``book/findings/findings_plant.md`` and the rules in ``tuken/reproduce/ch3.py``.
 """
 import math
 

@@ -2,7 +2,7 @@
 
 If a change in ``tuken.ident`` (filters, estimators, the Monte Carlo set-up) moves a reproduced
 number across its tolerance, the corresponding assertion fails.  Statuses follow
-``notes/findings_ident.md`` (2, 3, 5, 10-12) and the rules in ``tuken/reproduce/ch4.py``.
+``book/findings/findings_ident.md`` (2, 3, 5, 10-12) and the rules in ``tuken/reproduce/ch4.py``.
 """
 import numpy as np
 import pytest

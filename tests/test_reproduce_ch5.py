@@ -2,7 +2,7 @@
 
 If a change in ``tuken.design`` moves a recomputed coefficient across its tolerance (or out of
 the rounding band of its stated plant), the corresponding assertion fails. Statuses follow
-``notes/findings_design.md`` (F1, F2, F5, F6, F9) and the rule in ``tuken/reproduce/ch5.py``.
+``book/findings/findings_design.md`` (F1, F2, F5, F6, F9) and the rule in ``tuken/reproduce/ch5.py``.
 """
 import math
 

@@ -9,7 +9,7 @@ module loads them so that notebooks and tests can show *printed* next to
 
 These are reference values only. No tuken function returns them as its own
 result; misprints are typed as printed and described in each entry's ``notes``
-(and in ``notes/findings_printed.md``), never corrected.
+(and in ``book/findings/findings_printed.md``), never corrected.
 
 Every number keeps the text it was printed with: numbers in the JSON files are
 parsed into :class:`PrintedNumber`, a ``float`` that also carries ``.text``
@@ -17,7 +17,7 @@ parsed into :class:`PrintedNumber`, a ``float`` that also carries ``.text``
 0.0005 for ``"0.960"``), which is the rounding tolerance of the printed value.
 
 Findings (details, evidence and the tests that assert them:
-``notes/findings_printed.md``): the one-shot designs of Eqs 6.3-6.17 follow the
+``book/findings/findings_printed.md``): the one-shot designs of Eqs 6.3-6.17 follow the
 listing's tau = 0.30 s, not the text's 0.25 s; the safe controller and
 compensator (Eqs 5.23-5.25, 5.31) use a plant gain of about 5.64, not Eq 4.35's
 5.55; Eqs 6.12-6.13 and 6.18-6.20 do not solve the pole-placement equation for

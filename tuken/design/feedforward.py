@@ -25,7 +25,7 @@ of ``z^2 + (b2/b1) z + b3/b1`` (after the shortcut ``|b2/(2 b1)| > 1`` => fail) 
 ``-0.9`` margin. A first-order ``Gp(z)`` has no zero and is always cancelled.
 ``zero_test="unit_circle"`` is the text's rule: cancel when every zero has ``|z| < 1``.
 
-Listing errors (see ``notes/findings_design.md``): in the branch ``nden=2, ndden=1``
+Listing errors (see ``book/findings/findings_design.md``): in the branch ``nden=2, ndden=1``
 (second-order throttle model, first-order speed model) with a failed zero test both
 sub-cases build the *reciprocal* ratio -- the plant's numerator gain ``pn1`` over the
 speed model's ``dn1`` and the speed model's denominator ``dd1, dd2`` (which does not

@@ -16,7 +16,7 @@ Algorithm (Tuken 1991, Sections 5.2/5.3, after Astrom & Wittenmark):
 5. Observer ``Ao = (z - a_o)^l``; ``l = 2n - deg Am - deg B+`` with an integrator
    (Eq 5.21), and one less without (Astrom & Wittenmark's minimal degree, which is
    what the listing's ``control1``, ``control2``, ``control2c`` use; Eq 5.21 would give
-   a non-minimal controller there -- see ``notes/findings_design.md``).
+   a non-minimal controller there -- see ``book/findings/findings_design.md``).
 6. Solve ``A (z-1) R1 + B- S = Ao Am`` (Eq 5.8; without integrator drop ``(z-1)``)
    with ``deg S = deg A`` (``deg A - 1`` without integrator).
 7. ``R = B+ (z-1) R1`` (Eq 5.9), ``T = Bm* Ao`` (Eq 5.10).

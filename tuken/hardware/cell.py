@@ -353,7 +353,7 @@ class TestCell:
         # The carriage moves at a finite speed (15 in/s = 240 steps per 20 ms tick), so a
         # pending command may be caught part-way: accept any position on the path from one
         # partial sum of the pending commands to the next (integration fix, see
-        # notes/STATUS_plant.md; the former check accepted only the partial sums and
+        # book/findings/STATUS_plant.md; the former check accepted only the partial sums and
         # tripped on every move longer than one tick).
         best = abs(pos - done)
         acc = done
@@ -407,7 +407,7 @@ class TestCell:
         # clip on the more restrictive of the measured and the commanded position: the
         # measured one lags the commands in flight by the actuator latency, and a burst of
         # commands clipped on it alone ran the carriage into its stop (integration fix,
-        # notes/STATUS_plant.md)
+        # book/findings/STATUS_plant.md)
         c_hi = c_lo = c
         if self._track_base is not None:
             c_cmd = self.v_zero - (self._track_base + sum(n for _, n in self._track_cmds)
@@ -614,7 +614,7 @@ class TestCell:
         The reference is ramped at ``ramp_rpm_s`` (a step from the top speed band,
         2100 -> 1200 rpm, made the dynamometer brake the engine so hard that the load
         torque reached the converter rail and tripped the cell -- integration fix, see
-        notes/STATUS_plant.md).
+        book/findings/STATUS_plant.md).
         """
         if not ramp_rpm_s > 0:
             raise ValueError(f"ramp_rpm_s must be positive, got {ramp_rpm_s!r}")

@@ -21,7 +21,7 @@ Methods of :func:`discretize`:
 
 The listing routines are exact for orders <= 3 except at zeta = 1 exactly, where
 ``convert1``/``convert2`` divide by zero (b - a = 0); :func:`convert_listing` falls back
-to the exact ZOH there.  See ``notes/findings_ident.md``.
+to the exact ZOH there.  See ``book/findings/findings_ident.md``.
 """
 from __future__ import annotations
 

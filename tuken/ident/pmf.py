@@ -24,7 +24,7 @@ piecewise-constant signal such as the actuator command, but the listing also
 applies it to the *measured torque*, which is not piecewise constant: the
 zero-order-hold filter treats y as held at its left sample over each interval,
 i.e. delays it by about h/2.  With noise-free data this biases the estimate
-(see ``notes/findings_ident.md``).  ``hold="foh"`` (triangle hold, linear
+(see ``book/findings/findings_ident.md``).  ``hold="foh"`` (triangle hold, linear
 interpolation between samples) is exact for piecewise-linear signals and has an
 O(h^2) error for smooth ones; it is the default for the output in
 ``identify_step(method="pmf")``.

@@ -72,7 +72,7 @@ def volts_to_counts(volts: float) -> int:
 def speed_from_volts(v: float) -> float:
     """Speed channel calibration of ``PROGRAM ENGINE``: ``491.4704*V + 8.6656`` rpm.
 
-    ONESHOT adds a further ``+5.0`` rpm (finding, see notes/findings_plant.md); the
+    ONESHOT adds a further ``+5.0`` rpm (finding, see book/findings/findings_plant.md); the
     simulated tachometer follows ENGINE.
     """
     return SPEED_GAIN_RPM_PER_V * v + SPEED_OFFSET_RPM

@@ -17,7 +17,7 @@ Status rules (per table, stated in each table's note):
   ``partly`` within 5 half-units (the default of :class:`~tuken.scorecard.Comparison`).
 * Eq 3.5 against the identified delays: always ``not reproduced`` -- Eq 3.5 is an order
   of magnitude too small and has the opposite trend (finding 2 of
-  ``notes/findings_plant.md``); the rows show by how much.
+  ``book/findings/findings_plant.md``); the rows show by how much.
 * Calibration at idle (Tables 6.1/6.3 case 2): the computed value is the **median over
   ten seeded one-shot tests** (seeds 0-9) of the shipped cell; the tolerance is the
   distance from the printed Table 6.1/6.3 value to the farthest of the dissertation's own
@@ -28,7 +28,7 @@ Status rules (per table, stated in each table's note):
   (per 1000 rpm) of the identified model-3 parameters; relative tolerance 50 % of the
   printed slope, ``partly`` within 100 % (i.e. at least the sign right, or flat).
 
-Findings referred to are those of ``notes/findings_plant.md`` (numbers 1-9).
+Findings referred to are those of ``book/findings/findings_plant.md`` (numbers 1-9).
 """
 from __future__ import annotations
 

@@ -28,7 +28,7 @@ Groups (:data:`TABLES`):
 ``eq4.35``
     (i) Eq 4.35's common denominator sampled (ZOH) at the 5 Hz control rate against the
     plant hard-coded in PROGRAM ENGINE's design (a1, a2 agree; b1, b2 are 1.6 % above the
-    sampled 5.55 part: ``notes/findings_printed.md`` A2), and the 4.15 part against the
+    sampled 5.55 part: ``book/findings/findings_printed.md`` A2), and the 4.15 part against the
     listing's ``cb1``/``cb2`` numerators; (ii) a round trip: the streaming MISO estimator
     (:class:`tuken.ident.MISOEstimator`) re-identifies Eq 4.35 from a noise-free record
     *generated from Eq 4.35* with Fig 4.9-style steps (:func:`fig_4_9_record`); the 1991
@@ -39,7 +39,7 @@ Groups (:data:`TABLES`):
     unit of the printed digit plus the spread that rounding of the case-5 coefficients
     (+-0.005, :data:`ROUNDING_SAMPLES` uniform samples, ``seed=0``) causes.
 
-Findings used: ``notes/findings_ident.md`` items 2, 3, 5, 10-12; ``notes/findings_printed.md``
+Findings used: ``book/findings/findings_ident.md`` items 2, 3, 5, 10-12; ``book/findings/findings_printed.md``
 A2.  The full Monte Carlo (more seeds, longer records) is one call:
 ``tuken.ident.monte_carlo(levels, n_samples=2000, seeds=range(50))``.
 """

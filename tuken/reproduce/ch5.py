@@ -21,7 +21,7 @@ Status rule (``tolerance`` is always half a unit of the printed last digit):
 * ``not reproduced``: neither -- a misprint (Eq 6.13's 46.16) or a design that cannot
   follow from its stated plant (Eqs 6.18-6.20, finding F9).
 
-Findings referred to (``notes/findings_design.md``): F1 tau = 0.30 s (text 0.25 s) for
+Findings referred to (``book/findings/findings_design.md``): F1 tau = 0.30 s (text 0.25 s) for
 Eqs 6.3-6.17; F2 observer at the desired pole for Eqs 5.23-5.25, 6.3-6.9; F5 Eq 6.13
 misprint; F6 the safe plant is ENGINE's hard-coded one; F9 Eqs 6.18-6.20 impossible.
 """

@@ -27,7 +27,7 @@ Related evidence lives elsewhere and is referenced, not repeated: the printed t-
 against the printed tables (``tuken.reproduce.errata.evidence_t_tests``), Eqs 6.23-6.24 against
 the cell identified with the 6.5 rad/s prefilter (``tuken.reproduce.ch3.calibration_prefilter_65``).
 
-Findings (also in ``notes/findings_ch6_adaptive.md``):
+Findings (also in ``book/findings/findings_ch6_adaptive.md``):
 
 * A1. On the simulated cell the adaptive regulator's estimate leaves the [2, 7] range or the
   damping window on most updates (about 93 % of the estimator updates reset to Eq 4.35, see

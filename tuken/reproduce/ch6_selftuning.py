@@ -8,7 +8,7 @@ Every *computed* number comes from ``tuken`` code run on the shipped calibrated 
   (:func:`tuken.reproduce.ch3.one_shot`, which are exactly the records the one-shot
   strategy of ``run_cycle(seed=0)`` designs from), identified with all six structures
   by :func:`tuken.ident.identify_step` (``"pmf"``).  The cell is calibrated to the
-  *second-order* idle models only (``notes/findings_plant.md``); the first- and
+  *second-order* idle models only (``book/findings/findings_plant.md``); the first- and
   third-order rows are what a fit of those structures to the cell's records gives, and
   are not expected to match.
 * Tables 6.5-6.7: the cached ten-seed campaigns ``tuken/data/results/
@@ -55,7 +55,7 @@ Status rules (also in each table's note):
   tolerance one second (50 samples), partly within two (the sample count is an upper bound:
   any count below 250 reproduces it).
 
-Findings (``notes/findings_ch6_selftuning.md``): C1 Tables 6.1/6.3's "particular run" is
+Findings (``book/findings/findings_ch6_selftuning.md``): C1 Tables 6.1/6.3's "particular run" is
 test 9 of Tables B.1/B.2; C2 the observer search keeps a_o = 0 for every second-order
 design (text: 0.3-0.5); C3 the zeros of B(z) sit at -0.73..-0.82, not "between 0.3 and
 0.8"; C4 the listing's all-model search picks a degenerate model 6 on seed 0 and the run

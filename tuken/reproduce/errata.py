@@ -27,7 +27,7 @@ the listing and nothing can be computed.
 
 Printed values come only from :mod:`tuken.reference` and appear labelled as *printed*; every
 other number is computed here or by the package layers (design, ident, epa, plant, strategies).
-The findings were recorded by the engineers who built each layer: ``notes/findings_*.md``.
+The findings were recorded by the engineers who built each layer: ``book/findings/findings_*.md``.
 
 :data:`TABLES` registers the numeric comparisons (printed vs recomputed) for the scorecard.
 """

@@ -26,7 +26,7 @@ inside each period ten reads at 50 Hz drive the estimator:
   Eq 4.35, as the text says they were);
 * feedforward ``C_d = B_d/B`` (perfect cancellation, Section 5.5.2).
 
-Where this differs from the listing (recorded in ``notes/findings_strategies.md``):
+Where this differs from the listing (recorded in ``book/findings/findings_strategies.md``):
 
 * Ydstie's ``w = phi^T P phi`` is computed from the U-D factors correctly; the
   listing's ``forget`` indexes the packed U wrongly for n = 4 (see ``tuken.ident``);

@@ -8,7 +8,7 @@ pole-zero placement with integrator, with or without cancellation of the process
 (``design``/``control*``), feedforward compensator (``feedcom``), and then the cycle
 with these fixed parameters, the Smith predictor and the actuator limits.
 
-Differences from the listing (documented, see ``notes/findings_strategies.md``):
+Differences from the listing (documented, see ``book/findings/findings_strategies.md``):
 
 * anti-reset windup as Section 5.6 describes it (the listing has none:
   ``ISS = CON1 + DIS`` keeps the unlimited command) -- ``antiwindup=False`` restores
