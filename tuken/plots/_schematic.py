@@ -22,7 +22,7 @@ def _sum(ax, x, y, r=0.18, signs=None):
         ax.text(x + dx, y + dy, s, ha="center", va="center", fontsize=10)
 
 
-def _arrow(ax, pts, label=None, label_at=0, offset=(0, 0.15)):
+def _arrow(ax, pts, label=None, label_at=0, offset=(0, 0.15), fontsize=10):
     """Poly-line through ``pts`` with an arrow head at the last point."""
     pts = np.asarray(pts, float)
     for p, q in zip(pts[:-2], pts[1:-1]):
@@ -32,7 +32,7 @@ def _arrow(ax, pts, label=None, label_at=0, offset=(0, 0.15)):
     if label:
         p, q = pts[label_at], pts[label_at + 1]
         ax.text((p[0] + q[0]) / 2 + offset[0], (p[1] + q[1]) / 2 + offset[1], label,
-                ha="center", va="bottom", fontsize=10)
+                ha="center", va="bottom", fontsize=fontsize)
 
 
 def _canvas(w, h, figsize):

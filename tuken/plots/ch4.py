@@ -26,7 +26,7 @@ __all__ = ["poisson_chain", "noise_diagram", "pmf_signals", "miso_diagram", "mod
 
 _EC = "#1f3b68"
 
-from ._schematic import _canvas  # noqa: E402  (shared drawing helpers)
+from ._schematic import _arrow as _schematic_arrow, _canvas  # noqa: E402  (shared drawing helpers)
 
 
 def _box(ax, x, y, text, w=1.4, h=0.7, fc="#eef3fb", fontsize=10):
@@ -42,14 +42,7 @@ def _sum(ax, x, y, r=0.2, labels=None):
 
 
 def _arrow(ax, pts, label=None, at=0, dy=0.12, fontsize=10):
-    pts = np.asarray(pts, float)
-    for p, q in zip(pts[:-2], pts[1:-1]):
-        ax.plot([p[0], q[0]], [p[1], q[1]], color="k", lw=1.1)
-    ax.annotate("", xy=pts[-1], xytext=pts[-2],
-                arrowprops=dict(arrowstyle="-|>", color="k", lw=1.1, shrinkA=0, shrinkB=0))
-    if label:
-        p, q = pts[at], pts[at + 1]
-        ax.text((p[0] + q[0]) / 2, (p[1] + q[1]) / 2 + dy, label, ha="center", va="bottom", fontsize=fontsize)
+    _schematic_arrow(ax, pts, label, label_at=at, offset=(0, dy), fontsize=fontsize)
 
 
 # --------------------------------------------------------------------------- Fig 4.1
