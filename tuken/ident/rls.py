@@ -65,6 +65,16 @@ def _check_init(n, p0, lam, form):
         raise ValueError(f"form must be one of {_FORMS}, got {form!r}")
 
 
+def _update_args(phi, n, lam):
+    """The regressor as a float vector of length ``n`` and a checked forgetting factor."""
+    phi = np.asarray(phi, dtype=float).ravel()
+    if phi.size != n:
+        raise ValueError(f"phi must have {n} elements, got {phi.size}")
+    lam = float(lam)
+    _check_lam(lam)
+    return phi, lam
+
+
 def ud_update(U: list, D: list, theta: list, phi: list, err: float, lam: float = 1.0) -> None:
     """One Bierman-Thornton U-D measurement update, in place, on plain Python lists.
 
@@ -165,11 +175,7 @@ class UDRLS:
     # -- update -----------------------------------------------------------
     def update(self, phi, y, lam: float | None = None) -> float:
         """One measurement ``y = phi^T theta + e``.  Returns the a-priori error e."""
-        phi = np.asarray(phi, dtype=float).ravel()
-        if phi.size != self.n:
-            raise ValueError(f"phi must have {self.n} elements, got {phi.size}")
-        lam = self.lam if lam is None else float(lam)
-        _check_lam(lam)
+        phi, lam = _update_args(phi, self.n, self.lam if lam is None else lam)
         n, U, D, th = self.n, self._U, self._D, self._theta
         ph = phi.tolist()
         err = float(y) - sum(t * p for t, p in zip(th, ph))
@@ -209,11 +215,7 @@ class CovarianceRLS:
         self.theta = np.zeros(self.n) if theta0 is None else np.asarray(theta0, dtype=float).copy()
 
     def update(self, phi, y, lam: float | None = None) -> float:
-        phi = np.asarray(phi, dtype=float).ravel()
-        if phi.size != self.n:
-            raise ValueError(f"phi must have {self.n} elements, got {phi.size}")
-        lam = self.lam if lam is None else float(lam)
-        _check_lam(lam)
+        phi, lam = _update_args(phi, self.n, self.lam if lam is None else lam)
         err = float(y) - float(self.theta @ phi)
         Pphi = self.P @ phi
         w = float(phi @ Pphi)
