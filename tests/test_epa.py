@@ -9,7 +9,7 @@ from hypothesis.extra.numpy import arrays
 from scipy import stats
 
 from tuken.cycle import FTLB_RPM_PER_BHP, denormalize, load_schedule
-from tuken.epa import pooled_t_test, pooled_t_test_samples, regression, validate
+from tuken.epa import pooled_t_test, pooled_t_test_samples, regression, slope_contributions, validate
 
 
 @dataclasses.dataclass
@@ -320,3 +320,29 @@ def test_pooled_t_eq_6_22_by_hand():
     assert r.critical_t(0.10) == pytest.approx(stats.t.ppf(0.95, 18))
     with pytest.raises(ValueError):
         pooled_t_test(1, 1, 1, 1, 1, 5)
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(5, 300), seed=st.integers(0, 10_000), slope=st.floats(0.3, 1.7),
+       noise=st.floats(0.0, 30.0))
+def test_slope_contributions_sum_to_m_minus_1(n, seed, slope, noise):
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(-20, 215, n)
+    if np.ptp(x) < 1e-6:
+        x[0] += 1.0
+    y = slope * x + 4.0 + noise * rng.standard_normal(n)
+    c = slope_contributions(x, y)
+    assert c.shape == x.shape
+    assert c.sum() == pytest.approx(regression(x, y).m - 1.0, abs=1e-9)
+
+
+def test_slope_contributions_point_at_the_short_records():
+    x = np.array([0.0, 50.0, 100.0, 150.0, 200.0])
+    y = x.copy()
+    y[4] = 150.0                       # the largest reference falls 50 short
+    c = slope_contributions(x, y)
+    assert np.all(c[:4] == 0.0) and c[4] < 0
+    with pytest.raises(ValueError):
+        slope_contributions([1.0, 1.0, 1.0], [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError):
+        slope_contributions([1.0, 2.0, np.nan], [1.0, 2.0, 3.0])

@@ -64,7 +64,7 @@ def test_ttest_scoring_is_exact_match(tables):
     for row in tables["sec6.4-6.5-ttests"]:
         assert row.status == ("reproduced" if row.printed == row.computed else "not reproduced")
     c = tables["sec6.4-6.5-ttests"].counts()
-    assert c["reproduced"] == 11 and c["not reproduced"] == 14
+    assert c["reproduced"] == 9 and c["not reproduced"] == 16
 
 
 def test_section_6_6_no_instability_on_the_cell(tables):

@@ -221,12 +221,12 @@ EXPECTED = {
         'torque b: mean': N,
         'torque b: standard deviation': P,
         'bhp b: mean': N,
-        'bhp b: standard deviation': R,
+        'bhp b: standard deviation': P,
     },
     'sec6.1-6.2-valid-tests': {
         'one-shot: valid tests of 10 (Table 5.1)': P,
         'one-shot-cancel: valid tests of 10 (Table 5.1)': N,
-        'gain-scheduling: valid tests of 10 (Table 5.1)': P,
+        'gain-scheduling: valid tests of 10 (Table 5.1)': R,
     },
     'sec6.1-one-shot-designs': {
         'tests with every zero of B(z) inside the unit circle (of 10)': R,

@@ -234,6 +234,18 @@ def test_each_strategy_runs_on_linear_cell(short, strategy):
     assert d["strategy"] == run.strategy and d["seed"] == 3
 
 
+def test_slope_breakdown_adds_up_to_the_slope(short):
+    strat = OneShot(models=(2,), ident_options=FAST)
+    run = run_cycle(strat, cell=LinearCell(seed=4, noise=1.0), cycle=short, seed=4)
+    for q in ("torque", "power"):
+        b = run.slope_breakdown(q)
+        assert set(b) == {"motoring", "ramp", "high", "low", "total"}
+        assert b["total"] == pytest.approx(run.item(q, "m") - 1.0, abs=1e-9)
+        assert b["motoring"] + b["ramp"] + b["high"] + b["low"] == pytest.approx(b["total"], abs=1e-12)
+    with pytest.raises(ValueError):
+        run.slope_breakdown("speed")
+
+
 def test_unstable_run_ends_safely_and_is_invalid(short):
     # designed for the nominal linear cell, run on one with five times the throttle gain
     strat = FixedController(design_cell=lambda: LinearCell(seed=5), models=(2,), ident_options=FAST)

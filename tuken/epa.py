@@ -32,6 +32,7 @@ __all__ = [
     "TTestResult",
     "pooled_t_test",
     "pooled_t_test_samples",
+    "slope_contributions",
 ]
 
 
@@ -464,6 +465,34 @@ def validate(reference, measured, rules: str = "1991-hot", *, engine: EngineSpec
         items.append(ValidationItem("work", "deviation", dev, -0.15, 0.05, "", _check(dev, -0.15, 0.05),
                                     "Section 5.1: +5 % / -15 % of reference work"))
     return ValidationReport(rules, tuple(items), regs, work, work_ref, shift, omitted, tuple(notes))
+
+
+def slope_contributions(x, y) -> np.ndarray:
+    """Each record's share of the regression slope's distance from 1 (Eq 5.2).
+
+    With ``Sxx = sum (x_i - x_mean)^2`` the least-squares slope of ``y`` on ``x`` is
+    ``m = sum (x_i - x_mean) y_i / Sxx`` and ``1 = sum (x_i - x_mean) x_i / Sxx``, so
+
+        m - 1 = sum_i c_i,    c_i = (x_i - x_mean) (y_i - x_i) / Sxx
+
+    exactly.  A record lowers the slope when its feedback falls short of a reference above
+    the mean, or overshoots one below it.  Summing ``c`` over groups of records (motoring,
+    speed ramps, high speed ...) shows where a slope below 1 comes from.  Raises
+    ValueError like :func:`regression`.
+    """
+    x = np.asarray(x, dtype=float).ravel()
+    y = np.asarray(y, dtype=float).ravel()
+    if x.shape != y.shape:
+        raise ValueError(f"x and y differ in length ({x.size} vs {y.size})")
+    if x.size < 3:
+        raise ValueError("regression needs at least 3 points")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ValueError("x and y must be finite")
+    xc = x - x.mean()
+    sxx = float(xc @ xc)
+    if sxx == 0:
+        raise ValueError("the reference is constant: no regression line")
+    return xc * (y - x) / sxx
 
 
 # --------------------------------------------------------------------------------------

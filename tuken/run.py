@@ -141,6 +141,41 @@ class CycleRun:
         """The feedback as an object ``tuken.epa.validate`` accepts."""
         return _Trace(self.time_s, self.speed_rpm, self.torque_ftlb)
 
+    def slope_breakdown(self, quantity: str = "torque", ramp_rpm: float = 50.0,
+                        high_rpm: float = 1700.0) -> dict:
+        """Where the Table 5.1 slope's distance from 1 comes from (:func:`tuken.epa.slope_contributions`).
+
+        Sums the per-record contributions of ``quantity`` (``"torque"`` or ``"power"``,
+        engine values as validated) over four groups of reference records: ``motoring``
+        (closed-rack records), ``ramp`` (the speed reference changes by more than
+        ``ramp_rpm`` to the next second), ``high`` (the rest, reference speed above
+        ``high_rpm``) and ``low`` (the rest).  The four values add up to ``m - 1``
+        (key ``total``).  Raises ValueError for a run with missing records.
+        """
+        from .cycle import FTLB_RPM_PER_BHP
+        from .epa import slope_contributions
+        cyc = self.reference
+        n_ref, q_ref = cyc.speed_rpm, cyc.torque_ftlb
+        if quantity == "torque":
+            x, y = q_ref, self.torque_ftlb
+        elif quantity == "power":
+            x = n_ref * q_ref / FTLB_RPM_PER_BHP
+            y = self.speed_rpm * self.torque_ftlb / FTLB_RPM_PER_BHP
+        else:
+            raise ValueError(f"quantity must be 'torque' or 'power', got {quantity!r}")
+        if not (np.all(np.isfinite(y))):
+            raise ValueError("the run has missing records (it stopped early)")
+        c = slope_contributions(x, y)
+        mot = np.asarray(cyc.motoring, bool)
+        step = np.abs(np.diff(n_ref, append=n_ref[-1])) > ramp_rpm
+        ramp = step & ~mot
+        high = ~mot & ~ramp & (n_ref > high_rpm)
+        low = ~mot & ~ramp & ~high
+        out = {k: float(c[m].sum()) for k, m in
+               (("motoring", mot), ("ramp", ramp), ("high", high), ("low", low))}
+        out["total"] = float(c.sum())
+        return out
+
     # ---- summaries
     def as_dict(self, series: bool = False) -> dict:
         from . import __version__

@@ -60,9 +60,10 @@ test 9 of Tables B.1/B.2; C2 the observer search keeps a_o = 0 for every second-
 design (text: 0.3-0.5); C3 the zeros of B(z) sit at -0.73..-0.82, not "between 0.3 and
 0.8"; C4 the listing's all-model search picks a degenerate model 6 on seed 0 and the run
 stops at 3.7 s (S11); C5 zero cancellation is worse (holds: 0/10 valid); C6 gain scheduling
-raises the torque/power slopes but also their SE (partly holds); C7 the Fig 6.5 convergence
+raises the torque/power slopes and lowers the power SE (holds since the C10 fix); C7 the Fig 6.5 convergence
 claims hold; C8 ``GainScheduling.prepare`` tests each band 100 rpm above its centre; C9 the
-cell's speed loop is tighter than the 1991 one.
+cell's speed loop is tighter than the 1991 one; C10 the velocity-form feedforward of gain
+scheduling drifted with the speed path (fixed: a static map of the interpolated gains).
 """
 from __future__ import annotations
 

@@ -311,7 +311,10 @@ class RSTLaw:
         #: changes, instead of the current band's gain being applied to the whole
         #: deviation from the cycle start (``DS(J) = SPREF(J) - SPREF(1)``), which made
         #: the feedforward and the model output jump by hundreds of counts / ft-lb
-        #: between bands (finding S12).
+        #: between bands (finding S12).  It is *not* what gain scheduling uses any more:
+        #: accumulated through changing coefficients, the increments leave a residue that
+        #: depends on the path the speed took (finding C10); ``GainScheduling`` feeds this
+        #: law the static map of its interpolated gains instead, with fixed-form filters.
         self.incremental = bool(incremental)
         self.offset = float(offset)
         self.delay = int(delay)

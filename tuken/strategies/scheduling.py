@@ -17,9 +17,23 @@ Choices the dissertation leaves open (its gain-scheduling program is not listed)
 * bands whose models differ in order are interpolated by writing the lower-order
   polynomials with the same degree (multiplying by a power of z, which leaves the law
   unchanged);
-* below the first and above the last band centre the end bands' parameters are used.
+* below the first and above the last band centre the end bands' parameters are used;
+* the feedforward is scheduled on the *speed reference*, as a static map plus unit-gain
+  dynamics: the compensator's DC gain ``g_i`` (throttle counts per rpm) is interpolated
+  linearly between the band centres, ``U(de) = integral of g from the cycle-start speed
+  to the reference speed`` is the throttle the speed change needs in steady state, and
+  the interpolated compensator scaled to unit DC gain shapes its transient
+  (``C u_ff = D' U(de)``, ``D'(1) = C(1)``).  With one band this is the one-shot law
+  exactly.  Applying the current band's compensator to the whole change since the cycle
+  start multiplies the 1200-2100 rpm change by the top band's gain (finding S12); running
+  it on increments with the current band's gains makes ``u_ff`` depend on the path the
+  speed took (finding C10: on seed 6 it had drifted to -229 counts at idle by 378 s, the
+  Smith model to +366 ft-lb, and the loop ran away at 385 s).  The map has neither
+  defect: it is a function of the reference speed only.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -78,24 +92,66 @@ class GainScheduling(Strategy):
         self.timing = Timing(periods_per_second=fs, reads_per_period=1,
                              speed_output_period=min(kdel, fs - 1), delay_periods=kdel)
         self._sets = [(d.R, d.S, d.T, d.b, d.a, d.ff_num, d.ff_den) for d in self.designs]
+        #: DC gain of each band's feedforward compensator (counts per rpm)
+        self.ff_gains = np.array([_dc_gain(d.ff_num, d.ff_den) for d in self.designs])
         self.info = {"bands_rpm": [list(b) for b in self.bands],
                      "designs": [d.summary() for d in self.designs]}
         self.prepared = True
 
     def _params_at(self, speed):
         if self.interpolate:
-            return interp_poly_sets(self._sets, self.centres, speed)
-        i = int(np.argmin(np.abs(self.centres - speed)))
-        return self._sets[i]
+            R, S, T, b, a, fn, fd = interp_poly_sets(self._sets, self.centres, speed)
+        else:
+            i = int(np.argmin(np.abs(self.centres - speed)))
+            R, S, T, b, a, fn, fd = self._sets[i]
+        # unit DC gain: the static part of the feedforward comes from the map U(de)
+        g = _dc_gain(fn, fd)
+        fn = np.asarray(fn, float) / g if abs(g) > 1e-9 else np.zeros(1)
+        return R, S, T, b, a, fn, fd
 
     def _delay_at(self, speed):
         i = int(np.argmin(np.abs(self.centres - speed)))
         return self.designs[i].kdel
 
+    def ff_gain_at(self, speed_rpm):
+        """Feedforward DC gain (counts/rpm) at a speed: linear between the band centres,
+        constant outside them (the nearest band's, without ``interpolate``)."""
+        x = np.asarray(speed_rpm, float)
+        if self.interpolate or len(self.centres) == 1:
+            return np.interp(x, self.centres, self.ff_gains)
+        i = np.argmin(np.abs(np.subtract.outer(x, self.centres)), axis=-1)
+        return self.ff_gains[i]
+
+    def feedforward_map(self, de_rpm):
+        """Steady-state feedforward ``U(de)`` (counts) for a speed-reference change ``de``
+        (rpm) from the cycle-start speed: the integral of :meth:`ff_gain_at`."""
+        return np.interp(de_rpm, self._map_de, self._map_u)
+
+    def _build_map(self, speed0: float) -> None:
+        # 1-rpm grid over every reachable speed; trapezoidal integral of the gain
+        lo = min(0.0, 600.0 - speed0)
+        hi = 3000.0 - speed0
+        de = np.arange(math.floor(lo), math.ceil(hi) + 1.0)
+        g = self.ff_gain_at(speed0 + de)
+        u = np.concatenate([[0.0], np.cumsum(0.5 * (g[1:] + g[:-1]) * np.diff(de))])
+        u -= np.interp(0.0, de, u)
+        self._map_de, self._map_u = de, u
+        self._map_list = (de[0], de.tolist(), u.tolist())
+
+    def _map(self, de: float) -> float:
+        x0, xs, us = self._map_list
+        k = int(de - x0)
+        if k < 0:
+            return us[0]
+        if k >= len(xs) - 1:
+            return us[-1]
+        return us[k] + (de - xs[k]) * (us[k + 1] - us[k])
+
     def begin(self, torque0: float, speed0: float) -> None:
+        self._build_map(float(speed0))
         R, S, T, b, a, fn, fd = self._params_at(speed0)
         self.law = RSTLaw(R, S, T, b, a, self._delay_at(speed0), fn, fd, offset=torque0,
-                          antiwindup=self.antiwindup, incremental=True)
+                          antiwindup=self.antiwindup)
         self._last_speed = None
 
     def control(self, sample: Sample, r: float, de: float, u_prev: float) -> Action:
@@ -105,7 +161,16 @@ class GainScheduling(Strategy):
             self.law.set_coefficients(R, S, T, b, a, self._delay_at(sp), fn, fd)
             self._last_speed = sp
         blo, bhi = self.limits.bounds(sample.position_v, u_prev, self.c_start)
-        u, uu, yhat, em = self.law.step(r, sample.torque_ftlb, de, (blo, bhi))
+        u, uu, yhat, em = self.law.step(r, sample.torque_ftlb, self._map(de), (blo, bhi))
         params = {"y_hat": yhat, "e_m": em, "S0": self.law.s[0], "T0": self.law.t[0],
-                  "R1": self.law.r[0]}
+                  "R1": self.law.r[0], "u_ff": self.law.h_ff[0]}
         return Action(u=u, u_unlimited=uu, params=params)
+
+
+def _dc_gain(num, den) -> float:
+    """DC gain ``num(1)/den(1)`` of a discrete compensator (coefficients in z^-1 or z,
+    same degree either way at z = 1)."""
+    d = float(np.sum(den))
+    if abs(d) < 1e-12:
+        raise ValueError("feedforward compensator has a pole at z = 1")
+    return float(np.sum(num)) / d
