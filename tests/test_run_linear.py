@@ -234,6 +234,21 @@ def test_each_strategy_runs_on_linear_cell(short, strategy):
     assert d["strategy"] == run.strategy and d["seed"] == 3
 
 
+def test_one_shot_control_rate_override(short):
+    strat = OneShot(models=(2,), ident_options=FAST, fsample=4)
+    run = run_cycle(strat, cell=LinearCell(seed=4, noise=1.0), cycle=short.segment(0, 60), seed=4)
+    d = run.strategy_info["design"]
+    assert run.strategy_info["periods_per_second"] == 4 and d["fsample_hz"] == 4
+    assert d["kdel"] == round(d["throttle_model"]["delay_s"] / 0.25)
+    assert run.completed
+    default = OneShot(models=(2,), ident_options=FAST)
+    default.prepare(LinearCell(seed=4, noise=1.0))
+    assert default.timing.periods_per_second == control_timing(default.design.kp)[0]
+    for bad in (0, 2.5, 60):
+        with pytest.raises(ValueError):
+            OneShot(fsample=bad)
+
+
 def test_slope_breakdown_adds_up_to_the_slope(short):
     strat = OneShot(models=(2,), ident_options=FAST)
     run = run_cycle(strat, cell=LinearCell(seed=4, noise=1.0), cycle=short, seed=4)

@@ -178,14 +178,22 @@ class OneShot(_FixedRSTStrategy):
         Section 5.6's anti-reset windup (True) or the listing's loop (False).
     ident_options : dict
         Further keywords of ``identify_step`` (e.g. ``refine_delay=False``).
+    fsample : int, optional
+        Control rate (Hz) instead of the listing's ``KDEL``/``FSAMPLE`` table; the Smith
+        delay is then the identified delay rounded to whole periods.  The listing's table
+        gives 4 Hz for an identified delay of 0.46-0.50 s, and the speed reference and the
+        recorded feedback move to 0.5 s into each second (finding S18).
     """
 
     limits = ONESHOT_LIMITS
 
     def __init__(self, cancel_zeros: bool = False, tau: float = 0.25, models=DEFAULT_MODELS,
                  method: str = "pmf", antiwindup: bool = True, observer="search",
-                 ident_options: dict | None = None):
+                 ident_options: dict | None = None, fsample: int | None = None):
         super().__init__(antiwindup)
+        if fsample is not None and (int(fsample) != fsample or not 1 <= int(fsample) <= 50):
+            raise ValueError(f"fsample must be a whole number of Hz in 1..50, got {fsample!r}")
+        self.fsample = None if fsample is None else int(fsample)
         self.ident_options = dict(ident_options or {})
         if tau <= 0:
             raise ValueError("tau must be a positive time constant (s)")
@@ -196,7 +204,8 @@ class OneShot(_FixedRSTStrategy):
     def prepare(self, cell, rng=None) -> None:
         gp, gd, _ = identify_cell(cell, models=self.models, method=self.method, **self.ident_options)
         self.design = OneShotDesign(gp, gd, cancel_zeros=self.cancel_zeros, tau=self.tau,
-                                    observer=self.observer)
+                                    observer=self.observer,
+                                    h=None if self.fsample is None else 1.0 / self.fsample)
         self._set_timing(self.design)
         self.info = {"design": self.design.summary()}
         self.prepared = True
