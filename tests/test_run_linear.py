@@ -249,6 +249,20 @@ def test_one_shot_control_rate_override(short):
             OneShot(fsample=bad)
 
 
+def test_nan_at_the_cycle_start_is_an_invalid_run_not_an_exception(short):
+    class DeadLoadCell(LinearCell):
+        def read(self):
+            return Sample(self.t, self.speed, math.nan, self.c0 - self.u / 490.2)
+
+    for strat in (GainScheduling(bands=((1200, 1400), (1400, 1600)), models=(2,), ident_options=FAST),
+                  OneShot(models=(2,), ident_options=FAST)):
+        strat.prepare(LinearCell(seed=8))
+        run = run_cycle(strat, cell=DeadLoadCell(seed=8), cycle=short.segment(0, 30), seed=8)
+        assert not run.completed and not run.valid
+        assert "non-finite measurement before the cycle start" in run.abort_reason
+        assert run.n_measured == 0
+
+
 def test_slope_breakdown_adds_up_to_the_slope(short):
     strat = OneShot(models=(2,), ident_options=FAST)
     run = run_cycle(strat, cell=LinearCell(seed=4, noise=1.0), cycle=short, seed=4)
@@ -331,6 +345,17 @@ def test_cli_run_json(monkeypatch, capsys):
     assert set(out["regression"]) == {f"{q}_{s}" for s in ("se", "m", "r2", "b")
                                       for q in ("speed", "torque", "power")}
     assert out["work_bhp_hr"] is not None
+
+
+def test_cli_run_fsample(monkeypatch, capsys):
+    import tuken.run as tr
+    from tuken.__main__ import main
+    monkeypatch.setattr(tr, "default_cell", lambda seed=0, **kw: LinearCell(seed=seed, noise=1.0))
+    rc = main(["run", "--strategy", "one-shot", "--fsample", "4", "--duration", "60", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc in (0, 3) and out["strategy_info"]["periods_per_second"] == 4
+    assert main(["run", "--strategy", "adaptive", "--fsample", "4", "--duration", "20"]) != 0
+    assert "one-shot strategies only" in capsys.readouterr().err
 
 
 def test_bad_arguments():

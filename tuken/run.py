@@ -494,6 +494,8 @@ def _loop(strat, port, cycle, progress, log, rec_speed, rec_load, fallbacks, abo
         ave += port.read().torque_ftlb
     ave /= 10.0
     s0 = port.read()
+    if not all(math.isfinite(v) for v in (ave, s0.speed_rpm, s0.position_v)):
+        return "non-finite measurement before the cycle start (idle torque, speed or actuator position)"
     strat.c_start = float(s0.position_v)
     strat.begin(ave, s0.speed_rpm)
     sent = 0

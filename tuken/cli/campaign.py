@@ -5,6 +5,7 @@ import argparse
 import json
 
 from ..strategies import STRATEGY_NAMES
+from .run import add_fsample
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -18,6 +19,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("-n", type=int, default=10, help="number of runs (default 10, as Chapter 6)")
     p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    add_fsample(p)
     p.add_argument("--prefilter", type=float, default=None, metavar="RAD_S",
                    help="analog torque prefilter bandwidth of the cell")
     p.add_argument("--compare", choices=STRATEGY_NAMES, default=None,
@@ -44,15 +46,18 @@ def main(args) -> int:
 
 def _main(args) -> int:
     from ..run import campaign
-    from .run import cell_options, reference_cycle
+    from .run import cell_options, reference_cycle, strategy_options
 
     if args.n < 2:
         raise ValueError("-n must be at least 2 for a standard deviation")
     opts = cell_options(args)
     cyc = reference_cycle(args)
     show = not args.json
+    sopts = strategy_options(args)
+    if sopts and getattr(args, "save_results", False):
+        raise ValueError("--save-results stores the listing's configuration only (drop --fsample)")
     a = campaign(args.strategy, n=args.n, seed=args.seed, workers=args.workers, cycle=cyc,
-                 cell_options=opts, progress=show)
+                 cell_options=opts, strategy_options=sopts, progress=show)
     b = None
     if args.compare:
         b = campaign(args.compare, n=args.n, seed=args.seed, workers=args.workers, cycle=cyc,

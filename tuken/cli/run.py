@@ -18,6 +18,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--prefilter", type=float, default=None, metavar="RAD_S",
                    help="analog torque prefilter bandwidth of the cell (1.45 default; 6.5 for Section 6.6)")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated cell (default 0)")
+    add_fsample(p)
     p.add_argument("--out", metavar="DIR", default=None,
                    help="write run.csv, control.csv, run.json and run.png to DIR")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
@@ -26,6 +27,20 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
     return p
+
+
+def add_fsample(p) -> None:
+    p.add_argument("--fsample", type=int, default=None, metavar="HZ",
+                   help="one-shot strategies: control rate instead of the listing's KDEL/FSAMPLE table "
+                        "(finding S18)")
+
+
+def strategy_options(args) -> dict:
+    if getattr(args, "fsample", None) is None:
+        return {}
+    if args.strategy not in ("one-shot", "one-shot-cancel"):
+        raise ValueError("--fsample applies to the one-shot strategies only")
+    return {"fsample": args.fsample}
 
 
 def cell_options(args) -> dict:
@@ -61,7 +76,7 @@ def _main(args) -> int:
 
     run = run_cycle(args.strategy, cycle=reference_cycle(args), seed=args.seed,
                     progress=False if (args.no_progress or args.json) else None,
-                    cell_options=cell_options(args))
+                    cell_options=cell_options(args), strategy_options=strategy_options(args))
     if args.out:
         import matplotlib
         matplotlib.use("Agg")
