@@ -34,8 +34,9 @@ def test_table_6_12_values_come_from_the_cache_not_from_print(tables):
     count = t.rows[0]
     assert count.printed == 6 and count.computed == 9 and count.status == "partly"
     se = next(r for r in t if r.item == "torque SE mean")
-    v = m.campaign_values("adaptive", "torque", "se")
+    v = m.campaign_values(m.ADAPTIVE, "torque", "se")
     assert np.isnan(v).sum() == 1                           # seed 5 stopped at the rail
+    assert "without them: 9/10 valid" in count.reason       # the clean-serial-line campaign
     assert se.computed == pytest.approx(np.nanmean(v))
     assert se.status == "reproduced" and abs(se.computed - 20.4) < 2 * 1.97
     slope = next(r for r in t if r.item == "torque m mean")
@@ -45,7 +46,9 @@ def test_table_6_12_values_come_from_the_cache_not_from_print(tables):
 def test_adaptive_regulator_resets_most_updates():
     r = m.adaptive_resets()
     assert 0.85 < r["reset_fraction"] < 0.98
-    assert r["updates"] > 10 * 40000
+    assert r["updates"] > 10 * 30000
+    # the held small commands (Section 5.6) pause estimation more often than a clean line
+    assert r["updates"] < m.adaptive_resets(m.ADAPTIVE_NO_LOSS)["updates"]
 
 
 def test_ttests_recompute_eqs_6_21_6_22_on_samples():
@@ -64,7 +67,7 @@ def test_ttest_scoring_is_exact_match(tables):
     for row in tables["sec6.4-6.5-ttests"]:
         assert row.status == ("reproduced" if row.printed == row.computed else "not reproduced")
     c = tables["sec6.4-6.5-ttests"].counts()
-    assert c["reproduced"] == 9 and c["not reproduced"] == 16
+    assert c["reproduced"] == 8 and c["not reproduced"] == 17
 
 
 def test_section_6_6_no_instability_on_the_cell(tables):
@@ -83,7 +86,7 @@ def test_appendix_b_models_and_items():
     assert len(pt.printed) == 10 and len(pt.simulated) == 10 and "not scored" in pt.note
     items = m.per_test_items("B.4")
     assert items.printed[0][0] == pytest.approx(17.624)
-    assert items.simulated[0][2] == pytest.approx(m.campaign_values("adaptive", "torque", "se")[0])
+    assert items.simulated[0][2] == pytest.approx(m.campaign_values(m.ADAPTIVE, "torque", "se")[0])
     col = np.array(reference.load("B.3").column("torque_fully_adaptive"), float)
     row = next(r for r in m.table_b_3_b_6() if r.item == "adaptive torque m: mean")
     assert row.printed == pytest.approx(col.mean()) and row.abs_tolerance == pytest.approx(2 * col.std(ddof=1))

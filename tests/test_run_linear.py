@@ -334,6 +334,40 @@ def test_campaign_statistics_and_ttest(short, monkeypatch):
     json.dumps(a.as_dict())
 
 
+def test_results_cache_names_and_variants(short, monkeypatch, tmp_path):
+    import tuken.run as tr
+    assert tr.campaign_results_name("adaptive") == "campaign_adaptive"
+    assert tr.campaign_results_name("adaptive", None, "serial-loss") == "campaign_adaptive_serial-loss"
+    assert tr.campaign_results_name("fixed", 6.5) == "campaign_fixed_prefilter6.5"
+    assert tr.campaign_variant(None) is None and tr.campaign_variant({}) is None
+    assert tr.campaign_variant({"serial_loss": True}) == "serial-loss"
+    with pytest.raises(ValueError):
+        tr.campaign_variant({"fsample": 5})
+    monkeypatch.setattr(tr, "default_cell", lambda seed=0, **kw: LinearCell(seed=seed, noise=1.0))
+    c = tr.campaign("adaptive", n=2, seed=0, workers=1, cycle=short.segment(0, 40), progress=False,
+                    strategy_options={"serial_loss": True})
+    assert all(r.strategy_info["serial_loss"] for r in c.runs)
+    path = tr.save_campaign_results(c, tmp_path, strategy_options={"serial_loss": True})
+    assert path.name == "campaign_adaptive_serial-loss.json"
+    doc = tr.load_campaign_results("adaptive_serial-loss", tmp_path)
+    assert doc["variant"] == "serial-loss" and doc["strategy_options"] == {"serial_loss": True}
+    with pytest.raises(ValueError):
+        tr.save_campaign_results(c, tmp_path, strategy_options={"fsample": 5})
+
+
+def test_cli_serial_loss_flag(monkeypatch, capsys):
+    import tuken.run as tr
+    from tuken.__main__ import main
+    monkeypatch.setattr(tr, "default_cell", lambda seed=0, **kw: LinearCell(seed=seed, noise=1.0))
+    rc = main(["run", "--strategy", "adaptive", "--serial-loss", "--duration", "40", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc in (0, 3) and out["strategy_info"]["serial_loss"] is True
+    assert main(["run", "--strategy", "one-shot", "--serial-loss", "--duration", "40"]) != 0
+    assert "adaptive regulator only" in capsys.readouterr().err
+    assert main(["campaign", "--strategy", "one-shot", "--fsample", "5", "-n", "2", "--save-results"]) != 0
+    assert "listing's configurations only" in capsys.readouterr().err
+
+
 def test_cli_run_json(monkeypatch, capsys):
     import tuken.run as tr
     from tuken.__main__ import main

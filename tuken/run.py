@@ -41,7 +41,7 @@ from .strategies import make_strategy
 from .strategies.base import Sample, Strategy, _Port, _port, default_cell
 
 __all__ = ["CycleRun", "run_cycle", "campaign", "Campaign", "ItemStats", "TTestRow",
-           "save_campaign_results", "load_campaign_results", "campaign_results_name",
+           "save_campaign_results", "load_campaign_results", "campaign_results_name", "campaign_variant",
            "REGRESSION_ITEMS", "default_cell"]
 
 #: (quantity, statistic) of the twelve regression items, in Table 6.5's order
@@ -790,9 +790,28 @@ def campaign(strategy="one-shot", n: int = 10, seed: int = 0, workers: int | Non
 RESULTS_DIR = Path(__file__).resolve().parent / "data" / "results"
 
 
-def campaign_results_name(strategy: str, prefilter: float | None = None) -> str:
-    """``campaign_<strategy>`` or ``campaign_<strategy>_prefilter<x>`` (x as in ``6.5``)."""
+#: strategy options that the results cache stores, and the name suffix of each
+CACHE_VARIANTS = {(("serial_loss", True),): "serial-loss"}
+
+
+def campaign_variant(strategy_options: dict | None) -> str | None:
+    """Name suffix of a cached configuration: None for the defaults, ``"serial-loss"`` for
+    ``{"serial_loss": True}`` (the adaptive regulator under Table 6.12's conditions).
+    Raises ValueError for options the cache does not hold."""
+    opts = tuple(sorted((strategy_options or {}).items()))
+    if not opts:
+        return None
+    if opts not in CACHE_VARIANTS:
+        raise ValueError(f"the results cache holds the listing's configurations only, not {dict(opts)}")
+    return CACHE_VARIANTS[opts]
+
+
+def campaign_results_name(strategy: str, prefilter: float | None = None, variant: str | None = None) -> str:
+    """``campaign_<strategy>``, plus ``_<variant>`` (e.g. ``_serial-loss``) and
+    ``_prefilter<x>`` (x as in ``6.5``) for the other cached configurations."""
     name = f"campaign_{strategy}"
+    if variant:
+        name += f"_{variant}"
     if prefilter is not None and float(prefilter) != 1.45:
         name += f"_prefilter{float(prefilter):g}"
     return name
@@ -819,7 +838,8 @@ def save_campaign_results(result: "Campaign", directory=None, *, prefilter: floa
     the default cell plus what the cell reported of itself), the strategy options, the
     number of valid tests, the Table 6.5-style statistics and, per run, every regression
     item, validity, reasons, stop time and timings.  ``directory`` defaults to
-    ``tuken/data/results``; the file name is :func:`campaign_results_name`.
+    ``tuken/data/results``; the file name is :func:`campaign_results_name`.  Only the
+    default strategy options and the :data:`CACHE_VARIANTS` are stored (ValueError otherwise).
     """
     from . import __version__
     if not isinstance(result, Campaign):
@@ -827,9 +847,10 @@ def save_campaign_results(result: "Campaign", directory=None, *, prefilter: floa
     opts = dict(cell_options or {})
     if prefilter is None:
         prefilter = opts.get("prefilter", opts.get("prefilter_rad_s"))
+    variant = campaign_variant(strategy_options)
     d = Path(directory) if directory is not None else RESULTS_DIR
     d.mkdir(parents=True, exist_ok=True)
-    name = campaign_results_name(result.strategy, prefilter)
+    name = campaign_results_name(result.strategy, prefilter, variant)
     doc = _clean({
         "name": name,
         "tuken_version": __version__,
@@ -841,6 +862,7 @@ def save_campaign_results(result: "Campaign", directory=None, *, prefilter: floa
         "cell_variant": {"options": opts, "prefilter_rad_s": 1.45 if prefilter is None else float(prefilter),
                          "cell": result.runs[0].cell_info if result.runs else {}},
         "strategy_options": dict(strategy_options or {}),
+        "variant": variant,
         "workers": result.workers,
         "wall_s": result.wall_s,
         "stats": {f"{q}_{s}": {"mean": v.mean, "sd": v.sd, "n": v.n}

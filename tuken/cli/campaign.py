@@ -5,7 +5,7 @@ import argparse
 import json
 
 from ..strategies import STRATEGY_NAMES
-from .run import add_fsample
+from .run import add_strategy_flags
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -19,7 +19,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("-n", type=int, default=10, help="number of runs (default 10, as Chapter 6)")
     p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    add_fsample(p)
+    add_strategy_flags(p)
     p.add_argument("--prefilter", type=float, default=None, metavar="RAD_S",
                    help="analog torque prefilter bandwidth of the cell")
     p.add_argument("--compare", choices=STRATEGY_NAMES, default=None,
@@ -54,8 +54,9 @@ def _main(args) -> int:
     cyc = reference_cycle(args)
     show = not args.json
     sopts = strategy_options(args)
-    if sopts and getattr(args, "save_results", False):
-        raise ValueError("--save-results stores the listing's configuration only (drop --fsample)")
+    if getattr(args, "save_results", False):
+        from ..run import campaign_variant
+        campaign_variant(sopts)       # ValueError for a configuration the cache does not hold
     a = campaign(args.strategy, n=args.n, seed=args.seed, workers=args.workers, cycle=cyc,
                  cell_options=opts, strategy_options=sopts, progress=show)
     b = None
@@ -69,7 +70,8 @@ def _main(args) -> int:
         from ..run import save_campaign_results
         for c in (a, b):
             if c is not None:
-                path = save_campaign_results(c, prefilter=args.prefilter, cell_options=opts)
+                path = save_campaign_results(c, prefilter=args.prefilter, cell_options=opts,
+                                            strategy_options=sopts if c is a else None)
                 if show:
                     print(f"results saved to {path}")
     if args.out:

@@ -18,7 +18,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--prefilter", type=float, default=None, metavar="RAD_S",
                    help="analog torque prefilter bandwidth of the cell (1.45 default; 6.5 for Section 6.6)")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated cell (default 0)")
-    add_fsample(p)
+    add_strategy_flags(p)
     p.add_argument("--out", metavar="DIR", default=None,
                    help="write run.csv, control.csv, run.json and run.png to DIR")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
@@ -29,18 +29,26 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
-def add_fsample(p) -> None:
+def add_strategy_flags(p) -> None:
     p.add_argument("--fsample", type=int, default=None, metavar="HZ",
                    help="one-shot strategies: control rate instead of the listing's KDEL/FSAMPLE table "
                         "(finding S18)")
+    p.add_argument("--serial-loss", action="store_true",
+                   help="adaptive regulator: Table 6.12's conditions -- the cell loses actuator commands "
+                        "below 5 counts and the regulator holds them (Section 5.6)")
 
 
 def strategy_options(args) -> dict:
-    if getattr(args, "fsample", None) is None:
-        return {}
-    if args.strategy not in ("one-shot", "one-shot-cancel"):
-        raise ValueError("--fsample applies to the one-shot strategies only")
-    return {"fsample": args.fsample}
+    opts = {}
+    if getattr(args, "fsample", None) is not None:
+        if args.strategy not in ("one-shot", "one-shot-cancel"):
+            raise ValueError("--fsample applies to the one-shot strategies only")
+        opts["fsample"] = args.fsample
+    if getattr(args, "serial_loss", False):
+        if args.strategy != "adaptive":
+            raise ValueError("--serial-loss applies to the adaptive regulator only")
+        opts["serial_loss"] = True
+    return opts
 
 
 def cell_options(args) -> dict:

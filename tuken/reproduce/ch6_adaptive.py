@@ -21,7 +21,9 @@ Per-test rows (B.1-B.6) of a simulator are not reproductions of particular 1991 
 :func:`per_test_models` and :func:`per_test_items` show them beside the printed rows, not
 scored.  Runs that stopped early have no regression items (NaN); statistics use the
 completed runs (for the adaptive campaign 9 of 10), while Table 6.12 averaged all ten 1991
-tests, valid or not.
+tests, valid or not.  The adaptive campaign runs under Table 6.12's conditions (Section 5.6): the
+cell loses actuator commands below 5 counts and the regulator holds them
+(:data:`ADAPTIVE`); :data:`ADAPTIVE_NO_LOSS` is the same regulator on a clean serial line.
 
 Related evidence lives elsewhere and is referenced, not repeated: the printed t-test outcomes
 against the printed tables (``tuken.reproduce.errata.evidence_t_tests``), Eqs 6.23-6.24 against
@@ -30,9 +32,11 @@ the cell identified with the 6.5 rad/s prefilter (``tuken.reproduce.ch3.calibrat
 Findings (also in ``book/findings/findings_ch6_adaptive.md``):
 
 * A1. On the simulated cell the adaptive regulator's estimate leaves the [2, 7] range or the
-  damping window on most updates (about 93 % of the estimator updates reset to Eq 4.35, see
-  :func:`adaptive_resets`), so the "adaptive" regulator mostly runs the Eq 4.35 design.  It is
+  damping window on most updates (over 90 % of the estimator updates reset to Eq 4.35, 97 % with
+  the serial-line losses, see :func:`adaptive_resets`), so the "adaptive" regulator mostly runs the Eq 4.35 design.  It is
   valid in 9 of 10 seeds (printed 6 of 10) because Eq 4.35 is the model the cell was calibrated to.
+  The serial-line losses of Section 5.6 (Table 6.12's conditions) pause the estimator more often
+  but leave the count at 9 of 10 (A6).
 * A2. The simulator's test-to-test scatter is 5-20 times smaller than the 1991 scatter, so
   Eqs 6.21-6.22 on simulated campaigns call almost every difference significant.
 * A3. Section 6.6: with the 6.5 rad/s prefilter neither the fixed controller nor the one-shot
@@ -52,12 +56,19 @@ from .. import reference
 from ..epa import pooled_t_test_samples
 from ..scorecard import Comparison, ComparisonTable
 
-__all__ = ["TABLES", "SCORECARD", "CAMPAIGNS", "campaign_values", "campaign_valid", "adaptive_resets",
+__all__ = ["TABLES", "SCORECARD", "CAMPAIGNS", "ADAPTIVE", "ADAPTIVE_NO_LOSS", "campaign_values", "campaign_valid", "adaptive_resets",
            "table_6_12", "table_6_13", "ttests", "ttest_rows", "section_6_6", "table_b_1_b_2",
            "table_b_3_b_6", "PerTestTable", "per_test_models", "per_test_items", "simulated_models"]
 
 #: cached campaigns used here (names of ``tuken.run.load_campaign_results``)
-CAMPAIGNS = ("one-shot", "gain-scheduling", "adaptive", "fixed", "fixed_prefilter6.5", "one-shot_prefilter6.5")
+#: the adaptive campaign of Table 6.12, Section 6.4.2 and Appendix B: the 1991 tests ran with the RS-232
+#: line losing small commands and the regulator holding them (Section 5.6), so the cell and the
+#: regulator do the same (``AdaptiveRegulator(serial_loss=True)``)
+ADAPTIVE = "adaptive_serial-loss"
+#: the same regulator on a cell whose serial line works (what the losses cost, Section 6.4.2)
+ADAPTIVE_NO_LOSS = "adaptive"
+CAMPAIGNS = ("one-shot", "gain-scheduling", ADAPTIVE, ADAPTIVE_NO_LOSS, "fixed", "fixed_prefilter6.5",
+             "one-shot_prefilter6.5")
 #: printed variable name -> cache quantity; printed statistic -> cache statistic
 _Q = {"speed": "speed", "torque": "torque", "bhp": "power"}
 _S = {"SE": "se", "m": "m", "r2": "r2", "b": "b"}
@@ -95,9 +106,9 @@ def campaign_valid(name: str) -> tuple[int, int, int]:
     return (sum(bool(r["valid"]) for r in runs), sum(bool(r["completed"]) for r in runs), len(runs))
 
 
-def adaptive_resets() -> dict:
-    """Estimator updates and resets to Eq 4.35 over the cached adaptive campaign (finding A1)."""
-    runs = _cache("adaptive")["runs"]
+def adaptive_resets(name: str = ADAPTIVE) -> dict:
+    """Estimator updates and resets to Eq 4.35 over a cached adaptive campaign (finding A1)."""
+    runs = _cache(name)["runs"]
     upd = sum(r["strategy_info"].get("n_updates", 0) for r in runs)
     res = sum(r["strategy_info"].get("n_resets", 0) for r in runs)
     fb = sum(r["n_fallbacks"] for r in runs)
@@ -145,12 +156,14 @@ def _regression_table(table: str, campaign: str, title: str, reason: str, extra=
 
 def table_6_12() -> ComparisonTable:
     """Table 6.12 (adaptive regulator, mean of 10 tests) and the valid count (printed 6 of 10)."""
-    nv, nc, n = campaign_valid("adaptive")
+    nv, nc, n = campaign_valid(ADAPTIVE)
+    nv0, _, n0 = campaign_valid(ADAPTIVE_NO_LOSS)
     r = adaptive_resets()
     count = _count_row("Section 6.3", "valid tests of 10 (adaptive regulator)", reference.claim("adaptive_valid_tests"),
                        nv, f"{nv}/{n} valid, {n - nc} stopped at the torque rail; the estimate resets to Eq 4.35 in "
-                           f"{100 * r['reset_fraction']:.0f} % of updates (finding A1)")
-    return _regression_table("6.12", "adaptive", "Table 6.12: adaptive regulator, simulated cell vs printed",
+                           f"{100 * r['reset_fraction']:.0f} % of updates (finding A1); with Section 5.6's "
+                           f"serial-line losses, as in 1991 (without them: {nv0}/{n0} valid)")
+    return _regression_table("6.12", ADAPTIVE, "Table 6.12: adaptive regulator, simulated cell vs printed",
                              "simulated mean of the completed runs; torque m below 1 by the loop delay and "
                              "the listing's 1-s pairing (finding S16)", extra=(count,))
 
@@ -168,7 +181,7 @@ def table_6_13() -> ComparisonTable:
 
 #: the three comparisons of Section 6.4-6.5: (key, campaign a, campaign b, printed section or None)
 COMPARISONS = (("gain-scheduling vs one-shot", "gain-scheduling", "one-shot", "6.4.1"),
-               ("adaptive vs gain-scheduling", "adaptive", "gain-scheduling", None),
+               ("adaptive vs gain-scheduling", ADAPTIVE, "gain-scheduling", None),
                ("gain-scheduling vs fixed", "gain-scheduling", "fixed", "6.5"))
 
 
@@ -308,7 +321,7 @@ def table_b_1_b_2() -> ComparisonTable:
 
 
 _B_STAT = {"B.3": "m", "B.4": "SE", "B.5": "r2", "B.6": "b"}
-_B_STRATEGY = {"one_shot": "one-shot", "gain_scheduling": "gain-scheduling", "fully_adaptive": "adaptive"}
+_B_STRATEGY = {"one_shot": "one-shot", "gain_scheduling": "gain-scheduling", "fully_adaptive": ADAPTIVE}
 
 
 def table_b_3_b_6() -> ComparisonTable:
@@ -319,13 +332,15 @@ def table_b_3_b_6() -> ComparisonTable:
         for col in t.column_names:
             var, strat = col.split("_", 1)
             camp = _B_STRATEGY[strat]
+            label = camp.split("_", 1)[0]          # the strategy, without the cache variant
             p = np.array(t.column(col), float)
             v = campaign_values(camp, var, st)
             unit = _UNIT.get((var, st), "")
-            rows.append(_mean_row(f"Table {table}", f"{camp} {var} {st}: mean", float(p.mean()),
-                                  float(p.std(ddof=1)), v, unit, "mean of the printed column vs the cached campaign"))
-            rows.append(_spread_row(f"Table {table}", f"{camp} {var} {st}: sd over the tests", float(p.std(ddof=1)), v,
-                                    unit, "the simulator's test-to-test scatter (finding A2)"))
+            rows.append(_mean_row(f"Table {table}", f"{label} {var} {st}: mean", float(p.mean()),
+                                  float(p.std(ddof=1)), v, unit,
+                                  f"mean of the printed column vs the cached campaign '{camp}'"))
+            rows.append(_spread_row(f"Table {table}", f"{label} {var} {st}: sd over the tests", float(p.std(ddof=1)),
+                                    v, unit, "the simulator's test-to-test scatter (finding A2)"))
     return ComparisonTable("Tables B.3-B.6: regression items of the three adaptive strategies (means, spreads)",
                            tuple(rows), note="mean: 2 printed sd (partly 5); sd: ±50 % (partly ±80 %)")
 
