@@ -144,3 +144,29 @@ def test_results_cache_is_current():
         assert run.item(q, s) == pytest.approx(value, rel=0, abs=1e-9), key
     with pytest.raises(FileNotFoundError, match="no cached campaign"):
         load_campaign_results("no-such-strategy")
+
+
+@pytest.mark.parametrize("name,strategy,options", [("gain-scheduling", "gain-scheduling", None),
+                                                   ("adaptive_serial-loss", "adaptive", {"serial_loss": True})])
+def test_regenerated_caches_are_current(name, strategy, options):
+    """Seed 0 of the gain-scheduling (finding C10) and serial-loss adaptive (Table 6.12) caches."""
+    cached = load_campaign_results(name)
+    assert cached["strategy_options"] == (options or {})
+    rec = next(r for r in cached["runs"] if r["seed"] == 0)
+    run = run_cycle(strategy, seed=0, progress=False, strategy_options=options)
+    assert run.valid == rec["valid"]
+    for key, value in rec["regression"].items():
+        q, s = key.split("_")
+        assert run.item(q, s) == pytest.approx(value, rel=0, abs=1e-9), key
+
+
+def test_serial_loss_reaches_the_cell_and_its_record(short):
+    lossy = run_cycle("adaptive", cycle=short, seed=0, progress=False, strategy_options={"serial_loss": True})
+    clean = run_cycle("adaptive", cycle=short, seed=0, progress=False)
+    assert lossy.cell_info["serial_small_command_loss"] == 0.5
+    assert clean.cell_info["serial_small_command_loss"] == 0.0
+    assert lossy.strategy_info["serial_loss"] is True and clean.strategy_info["serial_loss"] is False
+    # the regulator holds changes below 5 counts: no applied step is smaller than that
+    steps = np.abs(np.diff(lossy.control["u"]))
+    assert np.all((steps == 0) | (steps >= 5 - 1e-9))
+    assert np.any((np.abs(np.diff(clean.control["u"])) > 0) & (np.abs(np.diff(clean.control["u"])) < 5))

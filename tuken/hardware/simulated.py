@@ -63,7 +63,9 @@ class SimulatedTestCell(TestCell):
     def describe(self) -> dict:
         d = super().describe()
         d.update({"cell": "SimulatedTestCell", "prefilter_rad_s": self.plant.prefilter_rad_s,
-                  "turbocharged": self.plant.turbocharged, "seed": self.seed})
+                  "turbocharged": self.plant.turbocharged, "seed": self.seed,
+                  # Section 5.6: probability that the actuator loses a command of 5 counts or less
+                  "serial_small_command_loss": self.plant.actuator.lose_small})
         return d
 
 
