@@ -88,6 +88,10 @@ def test_chapter_3(ev):
     assert e["ratio identified / Eq 3.5 (min)"] > 8
     q = ev["E3.2"]["fuel, printed q = K_m x"]
     assert q[2] > q[0]
+    f = ev["E3.4"]
+    assert f["printed growth, last band / first"] == pytest.approx((1.20 / 1.34) / (0.85 / 1.23), rel=1e-12)
+    assert f["Eqs 3.1-3.4 lower bound (speed ratio)"] == pytest.approx(2100 / 1300)
+    assert f["printed growth, last band / first"] < 1.31 and f["simulated cell growth"] > 1.6
 
 
 def test_chapter_4(ev):

@@ -224,6 +224,38 @@ def evidence_eq_3_1_3_4_signs() -> Evidence:
                     "toward shut-off restores governing action.", holds)
 
 
+def evidence_ff_gain_trend() -> Evidence:
+    """Tables 6.10/6.11 against the governor of Eqs 3.1-3.4: the speed/throttle gain ratio over the bands.
+
+    In the static balance of Eqs 3.1-3.3 (valve travel ``x`` toward shut-off, finding E3.2),
+    ``K_eff x = m r w^2 - K_l x_a - A K_t w + F_0`` with ``K_eff = K - m lam w^2``, the speed and
+    throttle sensitivities of ``x`` share the factor ``1/K_eff`` and the torque per unit of
+    fuel, so their ratio is ``(2 m r0 w - A K_t + 2 m lam w x) / K_l``: with the printed constants
+    all positive it grows at least in proportion to the speed ``w``.  That ratio is what the
+    feedforward compensator has to supply per rpm (counts/rpm, Sec 5.5).
+    """
+    t10, t11 = ref.load("6.10").as_dicts(), ref.load("6.11").as_dicts()
+    centres = [0.5 * (d["speed_low"] + d["speed_high"]) for d in t10]
+    ratio = [s_["K"] / t_["K"] for t_, s_ in zip(t10, t11)]
+    from ..run import load_campaign_results
+    designs = load_campaign_results("gain-scheduling")["runs"][0]["strategy_info"]["designs"]
+    cell = [abs(sum(d["feedforward"]["num"]) / sum(d["feedforward"]["den"])) for d in designs]
+    printed_growth = ratio[-1] / ratio[0]
+    bound = centres[-1] / centres[0]
+    vals = (("band centre speeds [rpm]", tuple(centres)),
+            ("printed Table 6.11 K / Table 6.10 K", tuple(ratio)),
+            ("printed growth, last band / first", printed_growth),
+            ("Eqs 3.1-3.4 lower bound (speed ratio)", bound),
+            ("simulated cell, seed 0: feedforward DC gain [counts/rpm]", tuple(cell)),
+            ("simulated cell growth", cell[-1] / cell[0]))
+    holds = bool(printed_growth < bound and ratio[1] < ratio[0] * centres[1] / centres[0]
+                 and cell[-1] / cell[0] >= 0.95 * bound)
+    return Evidence("Tables 6.10-6.11 vs the governor of Eqs 3.1-3.4", vals,
+                    "the printed band gains need a speed/throttle gain ratio that grows 1.30x from 1300 to 2100 rpm "
+                    "(and not at all over the first three bands); a governor of Eqs 3.1-3.4 with positive constants "
+                    "makes it grow at least 1.62x, as the simulated cell built on it does.", holds)
+
+
 # ============================================================================= Chapter 4
 def evidence_pmf_noise() -> Evidence:
     """Sec 4.2 'PMF is immune to zero-mean noise' vs Table 4.2 and a seeded run (N = 2000, seed 0)."""
@@ -859,6 +891,12 @@ ERRATA: tuple[Erratum, ...] = (
        "Sec 6.2: the delay rise is 'as expected' from the variable delay of Eqs 3.5-3.6",
        "Eq 3.5 gives 0.02-0.04 s, falling with speed; the identified 0.38-0.52 s rise with speed "
        "(actuator latency, dyno dead time, prefilter lag)", "evidence_eq_3_5", "findings_plant 2"),
+    _E("E3.4", "3", "Eqs 3.1-3.4; Tables 6.10-6.11", "does not follow",
+       "the band gains cannot come from the printed governor model",
+       "speed/throttle gain ratio 0.69, 0.69, 0.68, 0.87, 0.90 over the five bands (1.30x from 1300 to 2100 rpm)",
+       "the static balance of Eqs 3.1-3.3 makes the ratio grow at least in proportion to speed (1.62x); the "
+       "cell built on it gives 1.64x, so its one-shot feedforward (idle gain) falls further short at high speed",
+       "evidence_ff_gain_trend", "findings_plant 9"),
     # ---------------------------------------------------------------- Chapter 4
     _E("E4.1", "4", "Sec 4.2, l. 336 and 359", "claim does not hold", "PMF least squares is not immune to noise",
        "'The PMF algorithm is immune to zero mean additive noise'",
