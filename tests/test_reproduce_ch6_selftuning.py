@@ -436,3 +436,36 @@ def test_figures_return_figures():
         plt.close(f)
     with pytest.raises(ValueError, match="kind"):
         figs.fig_6_1_6_2(t, "torque")
+
+
+def test_feedforward_maps_against_the_cells_need():
+    """Gain scheduling's map follows what the cell needs; the one-shot idle gain falls short (C10)."""
+    import matplotlib.pyplot as plt
+    from tuken.plots import ch6 as figs
+    from tuken.run import run_cycle
+    from tuken.strategies.scheduling import feedforward_map_table
+    short = ch6_cycle_short()
+    a = run_cycle("one-shot", seed=0, cycle=short, progress=False)
+    b = run_cycle("gain-scheduling", seed=0, cycle=short, progress=False)
+    speeds = np.array([1200.0, 1700.0, 2200.0])
+    need = figs.needed_feedforward(speeds, 0.0)
+    assert need[0] == 0.0 and np.all(np.diff(need) > 0)
+    # the static model is linear in the throttle inside the governor's range: the load does not matter
+    assert figs.needed_feedforward(speeds, 120.0) == pytest.approx(need, abs=1.0)
+    centres = [0.5 * (lo + hi) for lo, hi in b.strategy_info["bands_rpm"]]
+    gains = [float(np.sum(d["feedforward"]["num"]) / np.sum(d["feedforward"]["den"]))
+             for d in b.strategy_info["designs"]]
+    de, u = feedforward_map_table(centres, gains, 1200.0)
+    mapped = np.interp(speeds - 1200.0, de, u)
+    ff = a.strategy_info["design"]["feedforward"]
+    one_shot = float(np.sum(ff["num"]) / np.sum(ff["den"])) * (speeds - 1200.0)
+    assert abs(mapped[-1] - need[-1]) < 0.1 * need[-1]        # within 10 % at 2200 rpm
+    assert need[-1] - one_shot[-1] > 150                      # the idle gain is short by > 150 counts
+    f = figs.feedforward_maps(a, b)
+    assert len(f.axes) == 1 and len(f.axes[0].lines) == 3
+    plt.close(f)
+
+
+def ch6_cycle_short():
+    from tuken.cycle import denormalize
+    return denormalize().segment(0, 60)

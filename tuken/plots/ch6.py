@@ -11,13 +11,16 @@ simulated test cell (seeded) or from a design, and says so in its title.
   (:func:`tuken.reproduce.ch6_selftuning.convergence`);
 * :func:`fig_6_6_6_7` -- model step responses of the two extreme speed bands;
 * :func:`cycle_window` -- reference and measured torque and speed of cycle runs over a
-  window, with the torque error; :func:`regression_scatter` -- measured vs reference torque.
+  window, with the torque error; :func:`regression_scatter` -- measured vs reference torque;
+* :func:`feedforward_maps` -- the steady feedforward of the one-shot and gain-scheduled
+  designs against what the cell needs (finding C10).
 """
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["fig_6_1_6_2", "fig_6_3_6_4", "fig_6_5", "fig_6_6_6_7", "cycle_window", "regression_scatter"]
+__all__ = ["fig_6_1_6_2", "fig_6_3_6_4", "fig_6_5", "fig_6_6_6_7", "cycle_window", "regression_scatter",
+           "feedforward_maps", "needed_feedforward"]
 
 
 def _model_response(c_num, c_den, delay, rec):
@@ -202,5 +205,55 @@ def regression_scatter(runs: dict):
         ax.set_ylabel("measured torque (ft-lb)")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7.5)
+    fig.tight_layout()
+    return fig
+
+
+def _ff_dc(ff: dict) -> float:
+    return float(np.sum(ff["num"]) / np.sum(ff["den"]))
+
+
+def needed_feedforward(speeds_rpm, torque_ftlb: float = 0.0, speed0_rpm: float | None = None, cell=None):
+    """Throttle change (counts) that holds a load torque while the speed goes from ``speed0_rpm``
+    to each of ``speeds_rpm``, from the cell's static model (``EngineDynoPlant.trim``).
+    Default cell: a fresh ``SimulatedTestCell(seed=0)`` (the shipped calibration)."""
+    if cell is None:
+        from tuken.plant import SimulatedTestCell
+        cell = SimulatedTestCell(seed=0)
+    plant = getattr(cell, "plant", cell)
+    speeds = np.asarray(speeds_rpm, float)
+    n0 = float(speeds[0] if speed0_rpm is None else speed0_rpm)
+    base = plant.trim(n0, torque_ftlb)
+    return np.array([plant.trim(float(n), torque_ftlb) - base for n in speeds])
+
+
+def feedforward_maps(one_shot_run, gs_run, torques=(0.0,), cell=None):
+    """Steady feedforward (throttle counts) against the speed reference, from two cycle runs.
+
+    One-shot: its compensator's DC gain times the speed change since the cycle start (the
+    listing's ``DIS`` on ``DS(J)``).  Gain scheduling: the map of the interpolated band gains
+    (``tuken.strategies.scheduling.feedforward_map_table``).  Dashed: the throttle change the
+    simulated cell needs to hold each load torque of ``torques`` (:func:`needed_feedforward`).
+    """
+    import matplotlib.pyplot as plt
+    from tuken.strategies.scheduling import feedforward_map_table
+    n0 = float(gs_run.reference.speed_rpm[0])
+    speeds = np.linspace(n0, 2200.0, 51)
+    g1 = _ff_dc(one_shot_run.strategy_info["design"]["feedforward"])
+    designs = gs_run.strategy_info["designs"]
+    centres = [0.5 * (a + b) for a, b in gs_run.strategy_info["bands_rpm"]]
+    gains = [_ff_dc(d["feedforward"]) for d in designs]
+    de, u = feedforward_map_table(centres, gains, n0)
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    ax.plot(speeds, g1 * (speeds - n0), label=f"one-shot: {g1:.2f} counts/rpm (idle identification)")
+    ax.plot(speeds, np.interp(speeds - n0, de, u), label="gain scheduling: map of the five band gains")
+    for tq in torques:
+        ax.plot(speeds, needed_feedforward(speeds, tq, n0, cell), "--", lw=1,
+                label=f"cell needs, {tq:g} ft-lb held")
+    ax.set_xlabel("speed reference (rpm)")
+    ax.set_ylabel("steady feedforward (counts)")
+    ax.set_title(f"Feedforward vs what the simulated cell needs (seed {gs_run.seed})", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7.5)
     fig.tight_layout()
     return fig

@@ -40,7 +40,7 @@ import numpy as np
 from .base import Action, ONESHOT_LIMITS, RSTLaw, Sample, Strategy, Timing, control_timing, interp_poly_sets
 from .oneshot import DEFAULT_MODELS, SPEED_STEP, OneShotDesign, identify_cell
 
-__all__ = ["GainScheduling", "BANDS_RPM"]
+__all__ = ["GainScheduling", "BANDS_RPM", "ff_gain_at", "feedforward_map_table"]
 
 BANDS_RPM = ((1200.0, 1400.0), (1400.0, 1600.0), (1600.0, 1800.0), (1800.0, 2000.0), (2000.0, 2200.0))
 
@@ -116,11 +116,7 @@ class GainScheduling(Strategy):
     def ff_gain_at(self, speed_rpm):
         """Feedforward DC gain (counts/rpm) at a speed: linear between the band centres,
         constant outside them (the nearest band's, without ``interpolate``)."""
-        x = np.asarray(speed_rpm, float)
-        if self.interpolate or len(self.centres) == 1:
-            return np.interp(x, self.centres, self.ff_gains)
-        i = np.argmin(np.abs(np.subtract.outer(x, self.centres)), axis=-1)
-        return self.ff_gains[i]
+        return ff_gain_at(speed_rpm, self.centres, self.ff_gains, self.interpolate)
 
     def feedforward_map(self, de_rpm):
         """Steady-state feedforward ``U(de)`` (counts) for a speed-reference change ``de``
@@ -128,13 +124,7 @@ class GainScheduling(Strategy):
         return np.interp(de_rpm, self._map_de, self._map_u)
 
     def _build_map(self, speed0: float) -> None:
-        # 1-rpm grid over every reachable speed; trapezoidal integral of the gain
-        lo = min(0.0, 600.0 - speed0)
-        hi = 3000.0 - speed0
-        de = np.arange(math.floor(lo), math.ceil(hi) + 1.0)
-        g = self.ff_gain_at(speed0 + de)
-        u = np.concatenate([[0.0], np.cumsum(0.5 * (g[1:] + g[:-1]) * np.diff(de))])
-        u -= np.interp(0.0, de, u)
+        de, u = feedforward_map_table(self.centres, self.ff_gains, speed0, self.interpolate)
         self._map_de, self._map_u = de, u
         self._map_list = (de[0], de.tolist(), u.tolist())
 
@@ -165,6 +155,31 @@ class GainScheduling(Strategy):
         params = {"y_hat": yhat, "e_m": em, "S0": self.law.s[0], "T0": self.law.t[0],
                   "R1": self.law.r[0], "u_ff": self.law.h_ff[0]}
         return Action(u=u, u_unlimited=uu, params=params)
+
+
+def ff_gain_at(speed_rpm, centres, gains, interpolate: bool = True):
+    """Scheduled feedforward DC gain (counts/rpm) at ``speed_rpm``: linear in speed between
+    the band ``centres`` (rpm), the end bands' gains outside them; with ``interpolate=False``
+    the gain of the nearest band."""
+    x = np.asarray(speed_rpm, float)
+    centres, gains = np.asarray(centres, float), np.asarray(gains, float)
+    if interpolate or len(centres) == 1:
+        return np.interp(x, centres, gains)
+    i = np.argmin(np.abs(np.subtract.outer(x, centres)), axis=-1)
+    return gains[i]
+
+
+def feedforward_map_table(centres, gains, speed0: float, interpolate: bool = True):
+    """The scheduled feedforward map on a 1-rpm grid: ``(de, U)`` with
+    ``U(de) = integral of ff_gain_at from speed0 to speed0 + de`` (counts), ``U(0) = 0``,
+    over every reachable speed (600-3000 rpm; trapezoidal rule)."""
+    lo = min(0.0, 600.0 - speed0)
+    hi = 3000.0 - speed0
+    de = np.arange(math.floor(lo), math.ceil(hi) + 1.0)
+    g = ff_gain_at(speed0 + de, centres, gains, interpolate)
+    u = np.concatenate([[0.0], np.cumsum(0.5 * (g[1:] + g[:-1]) * np.diff(de))])
+    u -= np.interp(0.0, de, u)
+    return de, u
 
 
 def _dc_gain(num, den) -> float:
