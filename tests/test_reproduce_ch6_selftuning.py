@@ -443,7 +443,7 @@ def test_feedforward_maps_against_the_cells_need():
     import matplotlib.pyplot as plt
     from tuken.plots import ch6 as figs
     from tuken.run import run_cycle
-    from tuken.strategies.scheduling import feedforward_map_table
+    from tuken.strategies.scheduling import dc_gain, feedforward_map_table
     short = ch6_cycle_short()
     a = run_cycle("one-shot", seed=0, cycle=short, progress=False)
     b = run_cycle("gain-scheduling", seed=0, cycle=short, progress=False)
@@ -453,12 +453,11 @@ def test_feedforward_maps_against_the_cells_need():
     # the static model is linear in the throttle inside the governor's range: the load does not matter
     assert figs.needed_feedforward(speeds, 120.0) == pytest.approx(need, abs=1.0)
     centres = [0.5 * (lo + hi) for lo, hi in b.strategy_info["bands_rpm"]]
-    gains = [float(np.sum(d["feedforward"]["num"]) / np.sum(d["feedforward"]["den"]))
-             for d in b.strategy_info["designs"]]
+    gains = [dc_gain(d["feedforward"]["num"], d["feedforward"]["den"]) for d in b.strategy_info["designs"]]
     de, u = feedforward_map_table(centres, gains, 1200.0)
     mapped = np.interp(speeds - 1200.0, de, u)
     ff = a.strategy_info["design"]["feedforward"]
-    one_shot = float(np.sum(ff["num"]) / np.sum(ff["den"])) * (speeds - 1200.0)
+    one_shot = dc_gain(ff["num"], ff["den"]) * (speeds - 1200.0)
     assert abs(mapped[-1] - need[-1]) < 0.1 * need[-1]        # within 10 % at 2200 rpm
     assert need[-1] - one_shot[-1] > 150                      # the idle gain is short by > 150 counts
     f = figs.feedforward_maps(a, b)

@@ -92,6 +92,6 @@ def test_feedforward_returns_to_zero_after_an_excursion(monkeypatch):
 
 
 def test_unstable_band_compensator_contributes_nothing():
-    assert sched._dc_gain([0.0], [1.0]) == 0.0
+    assert sched.dc_gain([0.0], [1.0]) == 0.0
     with pytest.raises(ValueError):
-        sched._dc_gain([1.0], [1.0, -1.0])
+        sched.dc_gain([1.0], [1.0, -1.0])

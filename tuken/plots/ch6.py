@@ -209,10 +209,6 @@ def regression_scatter(runs: dict):
     return fig
 
 
-def _ff_dc(ff: dict) -> float:
-    return float(np.sum(ff["num"]) / np.sum(ff["den"]))
-
-
 def needed_feedforward(speeds_rpm, torque_ftlb: float = 0.0, speed0_rpm: float | None = None, cell=None):
     """Throttle change (counts) that holds a load torque while the speed goes from ``speed0_rpm``
     to each of ``speeds_rpm``, from the cell's static model (``EngineDynoPlant.trim``).
@@ -236,13 +232,14 @@ def feedforward_maps(one_shot_run, gs_run, torques=(0.0,), cell=None):
     simulated cell needs to hold each load torque of ``torques`` (:func:`needed_feedforward`).
     """
     import matplotlib.pyplot as plt
-    from tuken.strategies.scheduling import feedforward_map_table
+    from tuken.strategies.scheduling import dc_gain, feedforward_map_table
     n0 = float(gs_run.reference.speed_rpm[0])
     speeds = np.linspace(n0, 2200.0, 51)
-    g1 = _ff_dc(one_shot_run.strategy_info["design"]["feedforward"])
+    ff1 = one_shot_run.strategy_info["design"]["feedforward"]
+    g1 = dc_gain(ff1["num"], ff1["den"])
     designs = gs_run.strategy_info["designs"]
     centres = [0.5 * (a + b) for a, b in gs_run.strategy_info["bands_rpm"]]
-    gains = [_ff_dc(d["feedforward"]) for d in designs]
+    gains = [dc_gain(d["feedforward"]["num"], d["feedforward"]["den"]) for d in designs]
     de, u = feedforward_map_table(centres, gains, n0)
     fig, ax = plt.subplots(figsize=(6.4, 3.8))
     ax.plot(speeds, g1 * (speeds - n0), label=f"one-shot: {g1:.2f} counts/rpm (idle identification)")

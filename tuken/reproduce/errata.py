@@ -238,8 +238,9 @@ def evidence_ff_gain_trend() -> Evidence:
     centres = [0.5 * (d["speed_low"] + d["speed_high"]) for d in t10]
     ratio = [s_["K"] / t_["K"] for t_, s_ in zip(t10, t11)]
     from ..run import load_campaign_results
+    from ..strategies.scheduling import dc_gain
     designs = load_campaign_results("gain-scheduling")["runs"][0]["strategy_info"]["designs"]
-    cell = [abs(sum(d["feedforward"]["num"]) / sum(d["feedforward"]["den"])) for d in designs]
+    cell = [abs(dc_gain(d["feedforward"]["num"], d["feedforward"]["den"])) for d in designs]
     printed_growth = ratio[-1] / ratio[0]
     bound = centres[-1] / centres[0]
     vals = (("band centre speeds [rpm]", tuple(centres)),

@@ -40,7 +40,7 @@ import numpy as np
 from .base import Action, ONESHOT_LIMITS, RSTLaw, Sample, Strategy, Timing, control_timing, interp_poly_sets
 from .oneshot import DEFAULT_MODELS, SPEED_STEP, OneShotDesign, identify_cell
 
-__all__ = ["GainScheduling", "BANDS_RPM", "ff_gain_at", "feedforward_map_table"]
+__all__ = ["GainScheduling", "BANDS_RPM", "ff_gain_at", "feedforward_map_table", "dc_gain"]
 
 BANDS_RPM = ((1200.0, 1400.0), (1400.0, 1600.0), (1600.0, 1800.0), (1800.0, 2000.0), (2000.0, 2200.0))
 
@@ -93,7 +93,7 @@ class GainScheduling(Strategy):
                              speed_output_period=min(kdel, fs - 1), delay_periods=kdel)
         self._sets = [(d.R, d.S, d.T, d.b, d.a, d.ff_num, d.ff_den) for d in self.designs]
         #: DC gain of each band's feedforward compensator (counts per rpm)
-        self.ff_gains = np.array([_dc_gain(d.ff_num, d.ff_den) for d in self.designs])
+        self.ff_gains = np.array([dc_gain(d.ff_num, d.ff_den) for d in self.designs])
         self.info = {"bands_rpm": [list(b) for b in self.bands],
                      "designs": [d.summary() for d in self.designs]}
         self.prepared = True
@@ -105,7 +105,7 @@ class GainScheduling(Strategy):
             i = int(np.argmin(np.abs(self.centres - speed)))
             R, S, T, b, a, fn, fd = self._sets[i]
         # unit DC gain: the static part of the feedforward comes from the map U(de)
-        g = _dc_gain(fn, fd)
+        g = dc_gain(fn, fd)
         fn = np.asarray(fn, float) / g if abs(g) > 1e-9 else np.zeros(1)
         return R, S, T, b, a, fn, fd
 
@@ -182,7 +182,7 @@ def feedforward_map_table(centres, gains, speed0: float, interpolate: bool = Tru
     return de, u
 
 
-def _dc_gain(num, den) -> float:
+def dc_gain(num, den) -> float:
     """DC gain ``num(1)/den(1)`` of a discrete compensator (coefficients in z^-1 or z,
     same degree either way at z = 1)."""
     d = float(np.sum(den))
