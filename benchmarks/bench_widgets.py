@@ -33,9 +33,9 @@ def report(label, ts):
 
 
 if __name__ == "__main__":
-    from tuken.widgets.ch4 import noise_widget
-    from tuken.widgets.ch5 import design_widget
-    from tuken.widgets.ch6 import cycle_widget
+    from tuken.widgets.ch4_parameter_estimation import noise_widget
+    from tuken.widgets.ch5_controller_design import design_widget
+    from tuken.widgets.ch6_2_adaptive_comparison import cycle_widget
     print("load average:", os.getloadavg())
     w = design_widget(a_o=0.46)
     report("ch5 design explorer, a_o moves (0.47..0.60)", moves(w, "observer a_o", [0.47 + 0.01 * k for k in range(14)]))

@@ -34,11 +34,11 @@ NUMERICS_MODULES = ("test_poly", "test_ident_", "test_design_", "test_reproduce_
 #: default run (and CI) still runs them, ``pytest -m "not slow"`` leaves them out.
 SLOW_TESTS = (
     ("test_book_coverage", "test_scorecard_scores_every_table"),
-    ("test_widgets_ch4", "test_noise_collapses"),
-    ("test_widgets_ch6", ""),
-    ("test_reproduce_ch6_selftuning", "test_feedforward_maps"),
-    ("test_reproduce_ch6_selftuning", "test_band_records"),
-    ("test_reproduce_ch3", "test_delay_contributions"),
+    ("test_widgets_ch4_parameter_estimation", "test_noise_collapses"),
+    ("test_widgets_ch6_2_adaptive_comparison", ""),
+    ("test_reproduce_ch6_1_self_tuning", "test_feedforward_maps"),
+    ("test_reproduce_ch6_1_self_tuning", "test_band_records"),
+    ("test_reproduce_ch3_system_modelling", "test_delay_contributions"),
     ("test_run_cell", "test_regenerated_caches_are_current"),
     ("test_run_cell", "test_each_strategy_on_the_simulated_cell"),
     ("test_run_cell", "test_results_cache_is_current"),
@@ -47,7 +47,7 @@ SLOW_TESTS = (
     ("test_hardware_cell", "test_prefilter_and_turbo_variants"),
     ("test_hardware_cell", "test_small_command_policies"),
     ("test_ident_experiments", "test_pmf_least_squares_is_biased"),
-    ("test_widgets_ch5", "test_tau_slider"),
+    ("test_widgets_ch5_controller_design", "test_tau_slider"),
 )
 
 

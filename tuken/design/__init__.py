@@ -12,6 +12,7 @@ return their controller, closed-loop and sensitivity functions as ``TransferFunc
 """
 from tuken.design._discrete import tustin, zoh
 from tuken.design.controller import LoopSimulation, RSTController, simulate_loop
+from tuken.design.dissertation import SETUPS, reproduce_equations, reproduction_designs, rounding_sensitivity
 from tuken.design.feedforward import FeedforwardDesign, feedforward, zero_test
 from tuken.design.placement import (
                                     DesiredModel,
@@ -23,7 +24,6 @@ from tuken.design.placement import (
                                     second_order_poles,
 )
 from tuken.design.report import DesignReport, StepResponse, closed_loop_step
-from tuken.design.reproduce import SETUPS, reproduce_equations, reproduction_designs, rounding_sensitivity
 from tuken.design.safe import (
                                     engine_design,
                                     parameters_reasonable,

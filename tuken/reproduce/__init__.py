@@ -17,8 +17,8 @@ from ..scorecard import ComparisonTable
 
 #: modules that contribute comparison groups; each exposes ``TABLES``: name -> function, and may
 #: expose ``SCORECARD`` (a subset of the names) when some of its tables are evidence, not reproductions
-MODULES = ("tuken.reproduce.ch3", "tuken.reproduce.ch4", "tuken.reproduce.sec5_1", "tuken.reproduce.ch5", "tuken.reproduce.ch6_selftuning",
-           "tuken.reproduce.ch6_adaptive",
+MODULES = ("tuken.reproduce.ch3_system_modelling", "tuken.reproduce.ch4_parameter_estimation", "tuken.reproduce.ch5_1_epa_cycle", "tuken.reproduce.ch5_controller_design", "tuken.reproduce.ch6_1_self_tuning",
+           "tuken.reproduce.ch6_2_adaptive_comparison",
            "tuken.reproduce.errata", "tuken.reproduce.coverage")
 
 def all_tables(modules=MODULES) -> dict[str, ComparisonTable]:

@@ -13,10 +13,10 @@ def table_4_1() -> ComparisonTable:
     """Table 4.1: M_k[d^i f/dt^i] = sum_j C(i,j)(-lam)^j f^0_{k-i+j}, checked on a seeded random signal.
 
     The printed identities are exact; the computed value is the largest relative residual of the
-    identity over 0 <= i <= k <= 4 (``tuken.plots.ch4.table_identities``, seed 0), so the item is
+    identity over 0 <= i <= k <= 4 (``tuken.plots.ch4_parameter_estimation.table_identities``, seed 0), so the item is
     reproduced when the residual is round-off.
     """
-    from ..plots.ch4 import table_identities
+    from ..plots.ch4_parameter_estimation import table_identities
 
     res = table_identities(seed=0)
     rows = reference.load("4.1").as_dicts()
@@ -49,7 +49,7 @@ def desired_models() -> ComparisonTable:
     """Eqs 6.2, 6.6 and 6.11: the desired models (1-a)^n z^n/(z-a)^n used by the designs.
 
     They print no numbers; they are scored through their defining property, unit static gain,
-    which the designs of Eqs 6.3-6.17 (``tuken.reproduce.ch5``) rely on.
+    which the designs of Eqs 6.3-6.17 (``tuken.reproduce.ch5_controller_design``) rely on.
     """
     from ..design.placement import desired_model
 

@@ -347,8 +347,8 @@ def evidence_eq_5_3() -> Evidence:
 
 
 def evidence_table_5_1() -> ComparisonTable:
-    """Table 5.1 SE limits vs 13 % / 8 % of the maxima (tuken.reproduce.sec5_1)."""
-    from .sec5_1 import table_5_1_limits
+    """Table 5.1 SE limits vs 13 % / 8 % of the maxima (tuken.reproduce.ch5_1_epa_cycle)."""
+    from .ch5_1_epa_cycle import table_5_1_limits
     t = table_5_1_limits()
     t31 = ref.load("3.1")
     extra = (Comparison("Table 5.1", "torque SE limit = 13 % of Table 3.1's 230 ft-lb",
@@ -413,7 +413,7 @@ def evidence_step7() -> Evidence:
     from scipy.signal import lfilter
 
     from ..design import pole_placement
-    from ..design.reproduce import PLANT_6_1
+    from ..design.dissertation import PLANT_6_1
     b, a = PLANT_6_1
     peaks = []
     for ao in (0.0, 0.3, 0.6):
@@ -481,7 +481,7 @@ def evidence_rud_vs_eq_5_32() -> Evidence:
 def evidence_tau() -> ComparisonTable:
     """Eqs 6.3-6.9 designed with the text's tau = 0.25 s and the listing's 0.30 s (tuken.design)."""
     from ..design import pole_placement
-    from ..design.reproduce import PLANT_6_1
+    from ..design.dissertation import PLANT_6_1
     b, a = PLANT_6_1
     band = {"R": 0.01, "S": 0.07, "T": 0.02}   # rounding sensitivity of Eqs 6.3-6.9 (tuken.design.rounding_sensitivity)
     rows = []
@@ -967,7 +967,7 @@ def evidence_tustin_is_not_zoh() -> Evidence:
 
 def evidence_eq_6_9_t2() -> Evidence:
     """Eq 6.9: t2 = a^2 t0 for every plant, so the printed t0 fixes t2; and Eqs 6.3-6.9 tested jointly."""
-    from .ch5 import joint_fit_6_1
+    from .ch5_controller_design import joint_fit_6_1
     fit = joint_fit_6_1()
     t = ref.equation("6.9")["num"]
     lo, hi = fit["t2_range"]

@@ -1,14 +1,14 @@
-"""Scorecard of Chapter 4: every Comparison of tuken.reproduce.ch4 has the status recorded here.
+"""Scorecard of Chapter 4: every Comparison of tuken.reproduce.ch4_parameter_estimation has the status recorded here.
 
 If a change in ``tuken.ident`` (filters, estimators, the Monte Carlo set-up) moves a reproduced
 number across its tolerance, the corresponding assertion fails.  Statuses follow
-``book/findings/findings_ident.md`` (2, 3, 5, 10-12) and the rules in ``tuken/reproduce/ch4.py``.
+``book/findings/findings_ident.md`` (2, 3, 5, 10-12) and the rules in ``tuken/reproduce/ch4_parameter_estimation.py``.
 """
 import numpy as np
 import pytest
 from status_helpers import assert_statuses  # noqa: E402
 
-from tuken.reproduce import ch4
+from tuken.reproduce import ch4_parameter_estimation as ch4
 from tuken.scorecard import ComparisonTable
 
 R, P, N = "reproduced", "consistent", "not reproduced"

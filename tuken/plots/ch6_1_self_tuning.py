@@ -8,7 +8,7 @@ simulated test cell (seeded) or from a design, and says so in its title.
 * :func:`fig_6_3_6_4` -- closed-loop step response and control signal of a one-shot
   design (``OneShotDesign.placement.report.plot``);
 * :func:`fig_6_5` -- the recursive estimates over the identification record
-  (:func:`tuken.reproduce.ch6_selftuning.convergence`);
+  (:func:`tuken.reproduce.ch6_1_self_tuning.convergence`);
 * :func:`fig_6_6_6_7` -- model step responses of the two extreme speed bands;
 * :func:`cycle_window` -- reference and measured torque and speed of cycle runs over a
   window, with the torque error; :func:`regression_scatter` -- measured vs reference torque;
@@ -32,7 +32,7 @@ def _model_response(c_num, c_den, delay, rec):
 def fig_6_1_6_2(test, kind: str = "throttle", models=(5, 2), printed=None):
     """Measured load torque of one step test and the responses of identified models.
 
-    ``test``: :class:`tuken.reproduce.ch3.OneShotTest`; ``kind``: "throttle" (Fig 6.1) or
+    ``test``: :class:`tuken.reproduce.ch3_system_modelling.OneShotTest`; ``kind``: "throttle" (Fig 6.1) or
     "speed" (Fig 6.2); ``models``: candidates to draw (default the third-order model 5
     the dissertation plots, and model 2); ``printed``: optional ``(label, num, den, delay)``
     of a printed model, drawn dashed on the record's baseline.
@@ -85,7 +85,7 @@ def fig_6_3_6_4(designs: dict, title: str):
 def fig_6_5(conv):
     """Recursive estimates against time after the step (Fig 6.5).
 
-    ``conv``: :class:`tuken.reproduce.ch6_selftuning.Convergence`.  Each parameter in its
+    ``conv``: :class:`tuken.reproduce.ch6_1_self_tuning.Convergence`.  Each parameter in its
     own panel with its final value (dashed), the convergence band and the time at which
     every parameter has entered it for good.
     """
@@ -115,7 +115,7 @@ def fig_6_5(conv):
 def fig_6_6_6_7(bands, kind: str = "throttle", printed_rows=None, model: int = 3, t_end: float = 6.0):
     """Step responses (100 units) of the identified models of the lowest and highest band.
 
-    ``bands``: tuple of :class:`tuken.reproduce.ch6_selftuning.BandTest`; ``kind``:
+    ``bands``: tuple of :class:`tuken.reproduce.ch6_1_self_tuning.BandTest`; ``kind``:
     "throttle" (Fig 6.6) or "speed" (Fig 6.7); ``printed_rows``: optional pair of printed
     table rows (dicts with ``a_1, a_2, b_1, b_2`` and the delay) drawn dashed.
     """

@@ -25,7 +25,7 @@ cell loses actuator commands below 5 counts and the regulator holds them
 
 Related evidence lives elsewhere and is referenced, not repeated: the printed t-test outcomes
 against the printed tables (``tuken.reproduce.errata.evidence_t_tests``), Eqs 6.23-6.24 against
-the cell identified with the 6.5 rad/s prefilter (``tuken.reproduce.ch3.calibration_prefilter_65``).
+the cell identified with the 6.5 rad/s prefilter (``tuken.reproduce.ch3_system_modelling.calibration_prefilter_65``).
 
 Findings (also in ``book/findings/findings_ch6_adaptive.md``):
 
@@ -80,9 +80,9 @@ ALPHA = 0.10
 def _cache(name: str, cell: str = "physical", config: str = "robust") -> dict:
     """A cached campaign by its short name (``"one-shot"``, ``"fixed_prefilter6.5"``): the
     scored tables read the physical cell under the ``"robust"`` configuration
-    (:data:`tuken.reproduce.ch6_selftuning.SCORED_CONFIG`)."""
+    (:data:`tuken.reproduce.ch6_1_self_tuning.SCORED_CONFIG`)."""
     from ..run import load_campaign_results
-    from .ch6_selftuning import book_cache_name
+    from .ch6_1_self_tuning import book_cache_name
     return load_campaign_results(book_cache_name(name, cell, config))
 
 

@@ -1,7 +1,7 @@
 """Scorecard of Sections 6.1-6.2 on the simulated cell: every Comparison keeps the status the book states.
 
 The statuses below are those ``notebooks/ch6_1_self_tuning.ipynb`` discusses (rules in
-``tuken/reproduce/ch6_selftuning.py``).  A change in the cell, the identification, the design or the
+``tuken/reproduce/ch6_1_self_tuning.py``).  A change in the cell, the identification, the design or the
 cached campaigns that moves a simulated number across its tolerance fails here; then re-run the
 notebook, re-read its discussion and update both together.
 """
@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 
 from status_helpers import assert_statuses  # noqa: E402
 
-from tuken.reproduce import ch6_selftuning as ch6  # noqa: E402
+from tuken.reproduce import ch6_1_self_tuning as ch6  # noqa: E402
 from tuken.run import load_campaign_results  # noqa: E402
 from tuken.scorecard import ComparisonTable  # noqa: E402
 
@@ -430,7 +430,7 @@ def test_campaign_stats_match_the_cache():
 def test_figures_return_figures():
     import matplotlib.pyplot as plt
 
-    from tuken.plots import ch6 as figs
+    from tuken.plots import ch6_1_self_tuning as figs
     from tuken.strategies import design_from_models
     t = ch6.idle_test(0)
     fs = [figs.fig_6_1_6_2(t, "throttle"), figs.fig_6_1_6_2(t, "speed"),
@@ -448,7 +448,7 @@ def test_feedforward_maps_against_the_cells_need():
     """Gain scheduling's map follows what the cell needs; the one-shot idle gain falls short (C10)."""
     import matplotlib.pyplot as plt
 
-    from tuken.plots import ch6 as figs
+    from tuken.plots import ch6_1_self_tuning as figs
     from tuken.run import run_cycle
     from tuken.strategies.scheduling import dc_gain, feedforward_map_table
     short = ch6_cycle_short()

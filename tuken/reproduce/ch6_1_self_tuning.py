@@ -5,7 +5,7 @@ Every *computed* number comes from ``tuken`` code run on the shipped calibrated 
 :mod:`tuken.reference`.  What is computed from what:
 
 * Tables 6.1-6.4 ("a particular run"): the one-shot step tests of **seed 0**
-  (:func:`tuken.reproduce.ch3.one_shot`, which are exactly the records the one-shot
+  (:func:`tuken.reproduce.ch3_system_modelling.one_shot`, which are exactly the records the one-shot
   strategy of ``run_cycle(seed=0)`` designs from), identified with all six structures
   by :func:`tuken.ident.identify_step` (``"pmf"``).  The cell is calibrated to the
   *second-order* idle models only (``book/findings/findings_plant.md``); the first- and
@@ -29,8 +29,8 @@ Every *computed* number comes from ``tuken`` code run on the shipped calibrated 
 
 The Section 6.1 calibration comparisons at idle (median of ten seeds against Tables
 6.1/6.3 case 2, the speed-band *trends*, the delay range) are scored in
-:mod:`tuken.reproduce.ch3`; the printed designs (Eqs 6.1-6.20) in
-:mod:`tuken.reproduce.ch5`; consistency of the printed tables among themselves
+:mod:`tuken.reproduce.ch3_system_modelling`; the printed designs (Eqs 6.1-6.20) in
+:mod:`tuken.reproduce.ch5_controller_design`; consistency of the printed tables among themselves
 (roots of Tables 6.2/6.4, Tables 6.10/6.11 from 6.8/6.9, Tables 6.5/6.7 from
 Appendix B) in :mod:`tuken.reproduce.errata`.  None is repeated here.
 
@@ -77,7 +77,7 @@ import numpy as np
 
 from .. import reference
 from ..scorecard import RULES, Comparison, ComparisonTable, campaign_mean, campaign_sd, capped
-from . import ch3
+from . import ch3_system_modelling as ch3
 
 __all__ = ["TABLES", "SEED", "CAMPAIGNS", "BandTest", "Convergence", "idle_test", "gain_scheduling_bands",
            "convergence", "campaign_stats", "campaign_items", "table_6_1", "table_6_3", "table_6_2", "table_6_4",
@@ -89,11 +89,11 @@ __all__ = ["TABLES", "SEED", "CAMPAIGNS", "BandTest", "Convergence", "idle_test"
 SEED = 0
 #: printed table -> cached campaign
 CAMPAIGNS = {"6.5": "one-shot", "6.6": "one-shot-cancel", "6.7": "gain-scheduling"}
-#: The scored tables of this module and of :mod:`tuken.reproduce.ch6_adaptive` read the
+#: The scored tables of this module and of :mod:`tuken.reproduce.ch6_2_adaptive_comparison` read the
 #: physical cell's campaigns under the ``"robust"`` configuration (tau 0.25 s, observer
 #: search, model 2: the configuration they were scored with before the listing's became the
 #: strategies' default).  The dissertation's own controller (the listing's configuration)
-#: on both cells is in :func:`tuken.reproduce.ch6_adaptive.cells_side_by_side`.
+#: on both cells is in :func:`tuken.reproduce.ch6_2_adaptive_comparison.cells_side_by_side`.
 SCORED_CONFIG = "robust"
 
 
@@ -202,7 +202,7 @@ class Convergence:
         return int(round(self.converged_s / 0.02))
 
     def plot(self):
-        from tuken.plots.ch6 import fig_6_5
+        from tuken.plots.ch6_1_self_tuning import fig_6_5
         return fig_6_5(self)
 
 

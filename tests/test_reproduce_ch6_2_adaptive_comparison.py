@@ -1,4 +1,4 @@
-"""Sections 6.3-6.6 and Appendix B comparisons (tuken.reproduce.ch6_adaptive, tuken.plots.ch6b)."""
+"""Sections 6.3-6.6 and Appendix B comparisons (tuken.reproduce.ch6_2_adaptive_comparison, tuken.plots.ch6_2_adaptive_comparison)."""
 import math
 
 import matplotlib
@@ -10,7 +10,7 @@ import pytest
 
 from tuken import reference
 from tuken.epa import pooled_t_test_samples
-from tuken.reproduce import ch6_adaptive as m
+from tuken.reproduce import ch6_2_adaptive_comparison as m
 from tuken.scorecard import ComparisonTable
 
 
@@ -107,7 +107,7 @@ def test_bad_input_is_rejected():
 
 
 def test_figures_draw():
-    from tuken.plots import ch6b
+    from tuken.plots import ch6_2_adaptive_comparison as ch6b
     fig = ch6b.fig_ttests(m.ttest_rows())
     assert len(fig.axes) == 3
     fig2 = ch6b.fig_appendix_b("B.5")

@@ -331,7 +331,7 @@ def quantisation(seed: int = 0):
 def step_test(test, kind: str = "throttle"):
     """A one-shot step record of the cell with its identified models 2 and the selected one.
 
-    ``test``: :class:`tuken.reproduce.ch3.OneShotTest`; ``kind``: "throttle" (like Fig 6.1)
+    ``test``: :class:`tuken.reproduce.ch3_system_modelling.OneShotTest`; ``kind``: "throttle" (like Fig 6.1)
     or "speed" (like Fig 6.2).
     """
     import matplotlib.pyplot as plt
@@ -361,7 +361,7 @@ def step_test(test, kind: str = "throttle"):
 
 
 def delay_sources(contrib: dict):
-    """Bar chart of :func:`tuken.reproduce.ch3.delay_contributions`."""
+    """Bar chart of :func:`tuken.reproduce.ch3_system_modelling.delay_contributions`."""
     import matplotlib.pyplot as plt
     names = list(contrib)
     th = [contrib[k][0] for k in names]

@@ -2,7 +2,7 @@
 
 If a change in ``tuken.plant``/``tuken.hardware`` (blocks, shipped calibration, procedures) or in
 ``tuken.ident`` moves a reproduced number across its tolerance, the corresponding assertion fails.
-Statuses follow ``book/findings/findings_plant.md`` and the rules in ``tuken/reproduce/ch3.py``.
+Statuses follow ``book/findings/findings_plant.md`` and the rules in ``tuken/reproduce/ch3_system_modelling.py``.
 """
 import math
 
@@ -12,7 +12,7 @@ import pytest
 from status_helpers import assert_statuses  # noqa: E402
 
 from tuken import reference
-from tuken.reproduce import ch3
+from tuken.reproduce import ch3_system_modelling as ch3
 from tuken.scorecard import ComparisonTable
 
 matplotlib.use("Agg")
@@ -191,7 +191,7 @@ def test_b_spread_uses_second_order_rows_only():
 def test_figures_build(name):
     import matplotlib.pyplot as plt
 
-    from tuken.plots import ch3 as figs
+    from tuken.plots import ch3_system_modelling as figs
     fig = getattr(figs, name)()
     assert fig.axes
     plt.close(fig)
@@ -200,7 +200,7 @@ def test_figures_build(name):
 def test_step_test_and_delay_figures():
     import matplotlib.pyplot as plt
 
-    from tuken.plots import ch3 as figs
+    from tuken.plots import ch3_system_modelling as figs
     t = ch3.one_shot(0)
     for kind in ("throttle", "speed"):
         fig = figs.step_test(t, kind)

@@ -10,7 +10,7 @@ computed from.  Functions return a matplotlib Figure and never call ``plt.show()
 * :func:`miso_diagram` - Figs 4.6 (MISO throttle-speed-torque) and 4.7 (two SISO problems).
 * :func:`model_structures` - Fig 4.8 (a-f), the six candidate models of Section 4.4.1.
 * :func:`fig_4_9` / :func:`fig_4_10` - step inputs and estimated vs actual load torque for
-  Eq 4.35, on a seeded synthetic record (:func:`tuken.reproduce.ch4.fig_4_9_record`).
+  Eq 4.35, on a seeded synthetic record (:func:`tuken.reproduce.ch4_parameter_estimation.fig_4_9_record`).
 * :func:`noise_family` / :func:`record_length_family` - PMF vs ELS vs SRIVC over noise level
   and record length (the static stand-in of the Chapter 4 widget).
 """

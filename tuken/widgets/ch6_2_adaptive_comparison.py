@@ -156,7 +156,7 @@ def cycle_widget(strategy: str = "one-shot", seed: int = 0, duration_s: int = 20
 
     def update(strategy, seed, duration_s, prefilter):
         # the cycle takes seconds: say so at once, then replace the message by the figure (not on the
-        # first call, made while the cell runs: see tuken.widgets.ch4.noise_widget)
+        # first call, made while the cell runs: see tuken.widgets.ch4_parameter_estimation.noise_widget)
         from IPython.display import clear_output
         if calls:
             print(f"running the first {duration_s} s of the cycle with {strategy}, seed {seed} ...",

@@ -7,8 +7,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from tuken.plots import ch5 as figs  # noqa: E402
-from tuken.widgets.ch5 import PLANTS, DesignView, design_widget, explore_design  # noqa: E402
+from tuken.plots import ch5_controller_design as figs  # noqa: E402
+from tuken.widgets.ch5_controller_design import PLANTS, DesignView, design_widget, explore_design  # noqa: E402
 
 
 @pytest.fixture(autouse=True)
@@ -139,7 +139,7 @@ def test_figure_updated_in_place_matches_a_full_redraw():
 
     from PIL import Image
 
-    from tuken.widgets.ch5 import DesignFigure, _sweep
+    from tuken.widgets.ch5_controller_design import DesignFigure, _sweep
     fast = DesignFigure()
     for a_o in (0.70, 0.71, 0.72):             # the last move needs no new axis limits
         v = explore_design(draw=False, a_o=a_o)

@@ -2,7 +2,7 @@
 
 If a change in ``tuken.design`` moves a recomputed coefficient across its tolerance (or out of
 the rounding band of its stated plant), the corresponding assertion fails. Statuses follow
-``book/findings/findings_design.md`` (F1, F2, F5, F6, F9) and the rule in ``tuken/reproduce/ch5.py``.
+``book/findings/findings_design.md`` (F1, F2, F5, F6, F9) and the rule in ``tuken/reproduce/ch5_controller_design.py``.
 """
 import math
 
@@ -11,7 +11,7 @@ import pytest
 from status_helpers import assert_statuses  # noqa: E402
 
 from tuken import reference
-from tuken.reproduce import ch5
+from tuken.reproduce import ch5_controller_design as ch5
 from tuken.scorecard import ComparisonTable
 
 R, P, N = "reproduced", "consistent", "not reproduced"

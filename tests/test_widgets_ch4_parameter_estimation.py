@@ -7,8 +7,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from tuken.plots import ch4 as figs  # noqa: E402
-from tuken.widgets.ch4 import NoiseView, explore_noise, noise_widget  # noqa: E402
+from tuken.plots import ch4_parameter_estimation as figs  # noqa: E402
+from tuken.widgets.ch4_parameter_estimation import NoiseView, explore_noise, noise_widget  # noqa: E402
 
 
 @pytest.fixture(autouse=True)

@@ -71,7 +71,7 @@ def _record_unit(rec, step):
 def fig_prefilter(system: str = "throttle", low=None, high=None, step: float = 100.0):
     """Fig 6.9 (``system="throttle"``) or Fig 6.10 (``"speed"``): unit step responses of the cell.
 
-    ``low``/``high``: :class:`tuken.reproduce.ch3.OneShotTest` with the 1.45 and 6.5 rad/s prefilter
+    ``low``/``high``: :class:`tuken.reproduce.ch3_system_modelling.OneShotTest` with the 1.45 and 6.5 rad/s prefilter
     (default: ``ch3.one_shot(1)`` and ``ch3.prefilter_65()``, both seed 1).  Drawn beside the printed
     model 2 of Table 6.1/6.3 (1.45 rad/s) and Eq 6.23/6.24 (6.5 rad/s, printed without a delay; drawn
     with the Table 6.1/6.3 delay).
@@ -82,7 +82,7 @@ def fig_prefilter(system: str = "throttle", low=None, high=None, step: float = 1
     if system not in ("throttle", "speed"):
         raise ValueError("system must be 'throttle' or 'speed'")
     if low is None or high is None:
-        from tuken.reproduce import ch3
+        from tuken.reproduce import ch3_system_modelling as ch3
         low = low if low is not None else ch3.one_shot(1)
         high = high if high is not None else ch3.prefilter_65()
     table, eq, dkey, attr = (("6.1", "6.23", "T_f", "throttle") if system == "throttle"
@@ -162,7 +162,7 @@ def fig_appendix_b(table: str = "B.3"):
     import matplotlib.pyplot as plt
 
     from tuken import reference
-    from tuken.reproduce.ch6_adaptive import per_test_items
+    from tuken.reproduce.ch6_2_adaptive_comparison import per_test_items
     pt = per_test_items(table)
     t = reference.load(table)
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
@@ -196,7 +196,7 @@ def fig_appendix_b(table: str = "B.3"):
 
 
 def fig_tracking(views, window=None):
-    """Reference vs measured engine torque for several short cycle runs (``tuken.widgets.ch6.CycleView``)."""
+    """Reference vs measured engine torque for several short cycle runs (``tuken.widgets.ch6_2_adaptive_comparison.CycleView``)."""
     import matplotlib.pyplot as plt
     views = list(views)
     fig, axes = plt.subplots(len(views), 1, figsize=(10, 1.9 * len(views) + 0.6), sharex=True, squeeze=False)

@@ -89,7 +89,7 @@ def joint_fit_6_1() -> dict:
     """
     from scipy.optimize import minimize
 
-    from ..design.reproduce import PLANT_6_1, _design
+    from ..design.dissertation import PLANT_6_1, _design
     items = _joint_items()
     b0, a0 = np.array(PLANT_6_1[0], float), np.array(PLANT_6_1[1], float)
     printed = np.array([float(it[4]) for it in items])

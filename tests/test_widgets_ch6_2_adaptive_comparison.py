@@ -1,4 +1,4 @@
-"""Chapter 6 widget: strategy and seed for a shortened cycle run (tuken.widgets.ch6)."""
+"""Chapter 6 widget: strategy and seed for a shortened cycle run (tuken.widgets.ch6_2_adaptive_comparison)."""
 import matplotlib
 
 matplotlib.use("Agg")
@@ -6,7 +6,7 @@ import ipywidgets
 import numpy as np
 import pytest
 
-from tuken.widgets.ch6 import CycleView, cycle_widget, run_short_cycle
+from tuken.widgets.ch6_2_adaptive_comparison import CycleView, cycle_widget, run_short_cycle
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +63,7 @@ def test_deterministic_and_bad_input():
 def test_a_run_that_stops_early_says_why_in_the_figure():
     import matplotlib.pyplot as plt
 
-    from tuken.widgets.ch6 import ITEMS, _draw
+    from tuken.widgets.ch6_2_adaptive_comparison import ITEMS, _draw
     t = np.arange(0.0, 120.0)
     torque = np.where(t < 80, 50.0, np.nan)
     reason = "run stopped at 80.0 s of the 120-s cycle: cell safety stop: implausible torque"

@@ -20,9 +20,9 @@ from functools import lru_cache
 import numpy as np
 
 from tuken.design import pole_placement
-from tuken.design.reproduce import PLANT_6_1, PLANT_6_10
+from tuken.design.dissertation import PLANT_6_1, PLANT_6_10
 from tuken.design.safe import ENGINE_PLANT_Z
-from tuken.plots.ch5 import max_r1_root, observer_sweep
+from tuken.plots.ch5_controller_design import max_r1_root, observer_sweep
 
 __all__ = ["PLANTS", "DesignView", "DesignFigure", "explore_design", "design_widget"]
 
