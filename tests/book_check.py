@@ -1,7 +1,8 @@
 """Headless-browser check of the built book (run by .ci/run after `jupyter-book build`).
 
-For the index and every page in ``_toc.yml`` it loads the built HTML in Debian's Chromium
-(headless, offline flags), lets MathJax finish, and fails when a page
+For the index and every page in ``_toc.yml`` it loads the built HTML in one headless session of
+Debian's Chromium (Selenium with ``chromium-driver``, offline flags), waits until the images have
+loaded and MathJax has typeset the page, and fails when a page
 
 * is blank (its rendered text is almost empty, or its screenshot is one flat colour),
 * shows unrendered TeX (``\\(``, ``\\[``, ``$$`` or ``\\frac`` left in the visible text),
@@ -27,69 +28,71 @@ from __future__ import annotations
 import html.parser
 import re
 import shutil
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+FLAGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--hide-scrollbars", "--virtual-time-budget=15000"]
+         "--hide-scrollbars"]
 
-# a script that runs in the page after load and writes its findings into the DOM
-PROBE = """
-<script>
-window.addEventListener('load', function () {
-  setTimeout(function () {
-    var bad = [];
-    document.querySelectorAll('img').forEach(function (im) {
-      if (!im.complete || im.naturalWidth === 0) bad.push(im.getAttribute('src'));
-    });
-    var main = document.querySelector('main') || document.body;
-    var clone = main.cloneNode(true);
-    // closed dropdowns (solutions, Provenance) are not visible text
-    clone.querySelectorAll('details:not([open])').forEach(function (d) {
-      Array.from(d.childNodes).forEach(function (ch) { if (ch.nodeName !== 'SUMMARY') ch.remove(); });
-    });
-    clone.querySelectorAll('script, style, mjx-assistive-mml, .MathJax_Preview, pre, code, .highlight').forEach(function (e) { e.remove(); });
-    var art = document.querySelector('article.bd-article') || main;
-    var colRight = art.getBoundingClientRect().right + 1;
-    var wide = [];
-    art.querySelectorAll('*').forEach(function (e) {
-      var r = e.getBoundingClientRect();
-      if (r.width === 0 || r.right <= colRight) return;
-      for (var p = e.parentElement; p && p !== art; p = p.parentElement) {
-        var ox = getComputedStyle(p).overflowX;
-        if ((ox === 'auto' || ox === 'scroll' || ox === 'hidden') && p.getBoundingClientRect().right <= colRight) return;
-      }
-      if (wide.length < 200) wide.push(e.tagName.toLowerCase() + '.' + (e.className || '').toString().split(' ')[0] + ' +' + Math.round(r.right - colRight) + 'px');
-    });
-    var nocap = [];
-    art.querySelectorAll('.cell_output img').forEach(function (im) {
-      if (im.closest('details') || im.closest('.dropdown')) return;
-      var cell = im.closest('div.cell');
-      if (!cell) return;
-      var ok = false, n = cell.nextElementSibling;
-      for (var k = 0; n && k < 6 && !ok; k++, n = n.nextElementSibling) {
-        if (n.matches('div.cell') && n.querySelector('.cell_output img')) break;
-        if (/^\s*(Figure|Fig\.?|Static stand-in)\s+[A-Z]?\\.?\d/.test(n.innerText || '')) ok = true;
-        if (/^H[1-6]$/.test(n.tagName) || n.matches('section')) break;
-      }
-      if (!ok) nocap.push((im.getAttribute('src') || '').split('/').pop());
-    });
-    var full = art.cloneNode(true);
-    full.querySelectorAll('script, style, mjx-assistive-mml').forEach(function (e) { e.remove(); });
-    var out = document.createElement('pre');
-    out.id = 'tuken-probe';
-    out.textContent = JSON.stringify({broken: bad, text: clone.innerText || clone.textContent,
-      full: full.innerText || full.textContent, wide: wide, nocap: nocap,
-      height: document.documentElement.scrollHeight,
-      pagewide: document.documentElement.scrollWidth > window.innerWidth + 1});
-    document.body.appendChild(out);
-  }, 8000);
+# run in the loaded page (after MathJax has typeset it); returns what the checks need
+PROBE = r"""
+var bad = [];
+document.querySelectorAll('img').forEach(function (im) {
+  if (!im.complete || im.naturalWidth === 0) bad.push(im.getAttribute('src'));
 });
-</script>
+var main = document.querySelector('main') || document.body;
+var clone = main.cloneNode(true);
+// closed dropdowns (solutions, Provenance) are not visible text
+clone.querySelectorAll('details:not([open])').forEach(function (d) {
+  Array.from(d.childNodes).forEach(function (ch) { if (ch.nodeName !== 'SUMMARY') ch.remove(); });
+});
+clone.querySelectorAll('script, style, mjx-assistive-mml, .MathJax_Preview, pre, code, .highlight').forEach(function (e) { e.remove(); });
+var art = document.querySelector('article.bd-article') || main;
+var colRight = art.getBoundingClientRect().right + 1;
+var wide = [];
+art.querySelectorAll('*').forEach(function (e) {
+  var r = e.getBoundingClientRect();
+  if (r.width === 0 || r.right <= colRight) return;
+  for (var p = e.parentElement; p && p !== art; p = p.parentElement) {
+    var ox = getComputedStyle(p).overflowX;
+    if ((ox === 'auto' || ox === 'scroll' || ox === 'hidden') && p.getBoundingClientRect().right <= colRight) return;
+  }
+  if (wide.length < 200) wide.push(e.tagName.toLowerCase() + '.' + (e.className || '').toString().split(' ')[0] + ' +' + Math.round(r.right - colRight) + 'px');
+});
+var nocap = [];
+art.querySelectorAll('.cell_output img').forEach(function (im) {
+  if (im.closest('details') || im.closest('.dropdown')) return;
+  var cell = im.closest('div.cell');
+  if (!cell) return;
+  var ok = false, n = cell.nextElementSibling;
+  for (var k = 0; n && k < 6 && !ok; k++, n = n.nextElementSibling) {
+    if (n.matches('div.cell') && n.querySelector('.cell_output img')) break;
+    if (/^\s*(Figure|Fig\.?|Static stand-in)\s+[A-Z]?\.?\d/.test(n.innerText || '')) ok = true;
+    if (/^H[1-6]$/.test(n.tagName) || n.matches('section')) break;
+  }
+  if (!ok) nocap.push((im.getAttribute('src') || '').split('/').pop());
+});
+var full = art.cloneNode(true);
+full.querySelectorAll('script, style, mjx-assistive-mml').forEach(function (e) { e.remove(); });
+return {broken: bad, text: clone.innerText || clone.textContent,
+  full: full.innerText || full.textContent, wide: wide, nocap: nocap,
+  height: document.documentElement.scrollHeight,
+  pagewide: document.documentElement.scrollWidth > window.innerWidth + 1};
+"""
+
+# resolves when MathJax (if the page loads it) has finished typesetting, and the images have loaded
+READY = r"""
+var done = arguments[arguments.length - 1];
+function imgs() { return Array.from(document.images).every(function (im) { return im.complete; }); }
+function wait() { if (document.readyState === "complete" && imgs()) { finish(); } else { setTimeout(wait, 50); } }
+function finish() {
+  var mj = window.MathJax;
+  if (mj && mj.startup && mj.startup.promise) { mj.startup.promise.then(function () { done(true); }, function () { done(false); }); }
+  else { done(true); }
+}
+wait();
 """
 
 
@@ -150,21 +153,33 @@ def internal_notes(visible: str, full: str, page_name: str) -> list[str]:
     return out
 
 
-def probe(browser: str, probe_page: Path, width: int) -> dict | None:
-    import html as _html
-    import json
-    with tempfile.TemporaryDirectory() as ud:
-        dom = subprocess.run([browser, *FLAGS, f"--user-data-dir={ud}", f"--window-size={width},1600",
-                              "--dump-dom", probe_page.as_uri()],
-                             capture_output=True, text=True, timeout=180).stdout
-    m = re.search(r'<pre id="tuken-probe">(.*?)</pre>', dom, re.S)
-    return json.loads(_html.unescape(m.group(1))) if m else None
+def open_browser():
+    """One headless Chromium session (Selenium with Debian's chromium-driver) for every page."""
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = chromium()
+    for flag in FLAGS:
+        opts.add_argument(flag)
+    driver = webdriver.Chrome(service=Service(shutil.which("chromedriver") or "/usr/bin/chromedriver"),
+                              options=opts)
+    driver.set_script_timeout(120)
+    driver.set_page_load_timeout(180)
+    return driver
+
+
+def probe(driver, width: int) -> dict | None:
+    """Lay the loaded page out at ``width`` px and run :data:`PROBE` in it."""
+    driver.set_window_size(width, 1600)
+    driver.execute_async_script("var done = arguments[0]; requestAnimationFrame(function () {"
+                                " requestAnimationFrame(function () { done(true); }); });")
+    return driver.execute_script(PROBE)
 
 
 MEASURES: dict = {}
 
 
-def check_page(browser: str, page: Path, shots: Path, html_dir: Path) -> list[str]:
+def check_page(driver, page: Path, shots: Path, html_dir: Path) -> list[str]:
     problems = []
     text = page.read_text(encoding="utf-8")
     parser = _Imgs()
@@ -174,17 +189,15 @@ def check_page(browser: str, page: Path, shots: Path, html_dir: Path) -> list[st
             problems.append(f"remote image {src}")
         elif not src.startswith("data:") and not (page.parent / src.split("#")[0].split("?")[0]).exists():
             problems.append(f"missing image file {src}")
-    probe_page = page.with_name(page.stem + ".__probe__.html")
-    probe_page.write_text(text.replace("</body>", PROBE + "</body>"), encoding="utf-8")
-    try:
-        data = probe(browser, probe_page, 1280)
-        phone = probe(browser, probe_page, 420)
-        with tempfile.TemporaryDirectory() as ud:
-            shot = shots / (page.relative_to(html_dir).with_suffix("").as_posix().replace("/", "__") + ".png")
-            subprocess.run([browser, *FLAGS, f"--user-data-dir={ud}", f"--screenshot={shot}",
-                            "--window-size=1280,1600", page.as_uri()], capture_output=True, timeout=120)
-    finally:
-        probe_page.unlink(missing_ok=True)
+    shot = shots / (page.relative_to(html_dir).with_suffix("").as_posix().replace("/", "__") + ".png")
+    driver.set_window_size(1280, 1600)
+    driver.get(page.as_uri())
+    ready = driver.execute_async_script(READY)
+    if not ready:
+        problems.append("MathJax failed to typeset the page")
+    data = probe(driver, 1280)
+    driver.save_screenshot(str(shot))
+    phone = probe(driver, 420)
     if not data or not phone:
         problems.append("the page did not finish loading (probe missing)")
         return problems
@@ -222,29 +235,30 @@ def check_page(browser: str, page: Path, shots: Path, html_dir: Path) -> list[st
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    measure_only = "--measure-only" in argv
+    argv = [a for a in argv if a != "--measure-only"]
     html_dir = (Path(argv[0]) if argv else ROOT / "_build" / "html").resolve()
     if not (html_dir / "index.html").exists():
         print(f"book_check: {html_dir}/index.html not found; build the book first")
         return 1
-    measure_only = "--measure-only" in argv
-    argv = [a for a in argv if a != "--measure-only"]
-    html_dir = (Path(argv[0]) if argv else ROOT / "_build" / "html").resolve()
-    browser = chromium()
+    driver = open_browser()
     shots = html_dir.parent / "screenshots"
     shots.mkdir(exist_ok=True)
     pages = [html_dir / f"{name}.html" for name in toc_pages()]
     failed = 0
-    for page in pages:
-        if not page.exists():
-            print(f"FAIL {page}: page missing from the build")
-            failed += 1
-            continue
-        problems = check_page(browser, page, shots, html_dir)
-        status = "ok  " if not problems else "FAIL"
-        print(f"{status} {page.relative_to(html_dir)}")
-        for p in problems:
-            print(f"       {p}")
-        failed += bool(problems)
+    try:
+        for page in pages:
+            if not page.exists():
+                print(f"FAIL {page}: page missing from the build")
+                failed += 1
+                continue
+            problems = check_page(driver, page, shots, html_dir)
+            print(f"{'ok  ' if not problems else 'FAIL'} {page.relative_to(html_dir)}", flush=True)
+            for p in problems:
+                print(f"       {p}")
+            failed += bool(problems)
+    finally:
+        driver.quit()
     print("page height [px] and elements wider than the column, at 1280 px | 420 px:")
     for name, (h, w, hp, wp) in MEASURES.items():
         print(f"  {name:45s} {h:8d} {w:4d} | {hp:8d} {wp:4d}")

@@ -1,9 +1,20 @@
-"""Shared pytest set-up: a non-interactive matplotlib backend and figure clean-up.
+"""Shared pytest set-up: a non-interactive matplotlib backend, figure clean-up, BLAS threads.
 
 The backend is chosen here, in the test process only: exporting ``MPLBACKEND=Agg`` would leak
 into the notebook kernels and remove their figures.
 """
 from __future__ import annotations
+
+import os
+import sys
+
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # parallel workers on a small machine: one BLAS thread each (as the notebook kernels of
+    # tests/nbcache.py), or their spinning threads compete for the cores; numpy reads this when it
+    # is first imported, which is below
+    assert "numpy" not in sys.modules, "numpy was imported before tests/conftest.py"
+    for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(_var, "1")
 
 import matplotlib
 

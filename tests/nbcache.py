@@ -45,12 +45,46 @@ def _order(paths):
 # its own, so that its executions never stand in for the default ones)
 CACHE_DIR = Path(os.environ.get("TUKEN_NB_CACHE", ROOT / "_build" / ".jupyter_cache")).resolve()
 #: per cell: the slowest cell takes about 30 s on a quiet 2-core machine; a cell that outlasts this
-#: has met the kernel-client hang below, or the machine is overloaded
+#: has hung (see :func:`_poll_in_slices`) or the machine is overloaded
 TIMEOUT_S = 240
-#: executions of one notebook before it counts as failed.  Rarely (once in a few dozen executions
-#: here, with ipykernel 6.31 as with 7.x) a kernel goes idle with the client still waiting for its
-#: reply; a timed-out or dead kernel is therefore started again once, and said so.
+#: executions of one notebook before it counts as failed: a timed-out or dead kernel is started
+#: again once, and said so.
 ATTEMPTS = 2
+#: longest single wait of the kernel client for a message (see :func:`_poll_in_slices`)
+POLL_SLICE_S = 0.5
+
+
+def _poll_in_slices() -> None:
+    """Make the kernel client's waits for a message short, repeated polls.
+
+    nbclient waits for a cell's reply with one ``socket.poll(timeout)`` of the whole cell timeout.
+    With an ipywidgets cell (the Ch 4 noise widget, less often the Ch 5 explorer) that poll
+    sometimes misses the wake-up of a message that has already arrived: the kernel is idle, the
+    client sleeps, and the poll returns the waiting reply only when its timeout ends, so the cell
+    "takes" the whole timeout and then succeeds.  Reproduced with 60 calls of ``noise_widget()``
+    under a 60-s cell timeout: 2 of the first 8 cells took 60.1 s, none after this change.  Polls of
+    at most :data:`POLL_SLICE_S` look at the socket again, so a missed wake-up costs at most that.
+    The semantics are jupyter_client's ``AsyncZMQSocketChannel.get_msg`` (``queue.Empty`` after
+    ``timeout`` seconds, ``None`` waits for ever).
+    """
+    from queue import Empty
+
+    from jupyter_client.channels import AsyncZMQSocketChannel
+
+    if getattr(AsyncZMQSocketChannel.get_msg, "_sliced", False):
+        return
+
+    async def get_msg(self, timeout=None):
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            left = POLL_SLICE_S if deadline is None else max(0.0, deadline - time.monotonic())
+            if await self.socket.poll(int(1000 * min(POLL_SLICE_S, left))):
+                return await self._recv()
+            if deadline is not None and time.monotonic() >= deadline:
+                raise Empty
+
+    get_msg._sliced = True
+    AsyncZMQSocketChannel.get_msg = get_msg
 
 
 @dataclass
@@ -115,6 +149,7 @@ def execute(path: Path, newer_than: float | None = None) -> Executed:
         return Executed(path, merged, 0.0, reused=True)
     from nbclient.exceptions import CellTimeoutError, DeadKernelError
 
+    _poll_in_slices()
     t0 = time.perf_counter()
     for attempt in range(1, ATTEMPTS + 1):
         run = nbformat.read(path, as_version=4)
