@@ -34,7 +34,7 @@ def _strip(text: str) -> str:
     text = re.sub(r"\$[^$]*\$", " ", text)
     text = re.sub(r"\{glue(?::\w+)?\}`[^`]*`", " ", text)
     text = re.sub(r"\]\([^)]*\)", "]", text)          # link targets
-    text = re.sub(r"<[^>]+>", " ", text)                # html tags
+    text = re.sub(r"</?[A-Za-z][^<>]*>", " ", text)     # html tags (not "r² < 0.88, SE > 6.4")
     text = re.sub(r"^#+\s*[A-C]?[\d.]+", " ", text, flags=re.M)   # section numbers of headings
     return text
 

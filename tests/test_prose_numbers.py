@@ -22,12 +22,12 @@ CEILING = {
     "ch4_parameter_estimation.ipynb": 28,
     "ch5_1_epa_cycle.ipynb": 14,
     "ch5_controller_design.ipynb": 33,
-    "ch6_1_self_tuning.ipynb": 89,
-    "ch6_2_adaptive_comparison.ipynb": 19,
+    "ch6_1_self_tuning.ipynb": 0,
+    "ch6_2_adaptive_comparison.ipynb": 0,
     "errata.ipynb": 117,
     # pages added after the rule, not yet converted (grid values and printed inputs in their prose)
-    "ch8_robustness.ipynb": 14,
-    "toolkit_own_data.ipynb": 6,
+    "ch8_robustness.ipynb": 0,
+    "toolkit_own_data.ipynb": 0,
 }
 
 
@@ -64,6 +64,7 @@ def test_references_and_math_are_not_prose_numbers():
             "`x = 0.25`, $a = 0.513$, {glue:text}`tau:.2f`; ## but 0.38-0.52 s and 1198.5 rpm are numbers")
     assert prose_numbers(text) == ["0.38", "0.52", "1198.5"]
     assert prose_numbers("## 3.3 Combustion\nthe delay is 0.36 s") == ["0.36"]
+    assert prose_numbers("r² ≈ 0.85 < 0.88 and SE ≈ 8.1 > 6.4 BHP<br>") == ["0.85", "0.88", "8.1", "6.4"]
 
 
 def test_a_hidden_cell_backs_the_numbers_it_asserts(tmp_path):
