@@ -15,6 +15,7 @@ References that look like decimals (``Eq 6.13``, ``Tables 6.8-6.11``, ``Section 
 """
 from __future__ import annotations
 
+import ast
 import json
 import re
 from pathlib import Path
@@ -24,7 +25,8 @@ NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 
 _REF_WORDS = r"(?:Eqs?\.?|Equations?|Tables?|Tab\.|Sections?|Secs?\.?|Figures?|Figs?\.?|Appendix|Chapter|Ch\.?|§|l\.|lines?)"
 _NUMBER = re.compile(r"(?<![\w.\-−])[-−]?\d+\.\d+(?![\w.]*\w)")
-_REF_RUN = re.compile(_REF_WORDS + r"\s*((?:[A-C]?\d+(?:\.\d+)+(?:\s*[-–,/]\s*|\s+and\s+|\s+or\s+|\s+to\s+)?)+)")
+_REF_ID = r"(?:[A-C](?:\.\d+)+|[A-C]?\d+(?:\.\d+)+)"      # 6.13, A.21, B.1
+_REF_RUN = re.compile(_REF_WORDS + r"\s*((?:" + _REF_ID + r"(?:\s*[-–,/]\s*|\s+and\s+|\s+or\s+|\s+to\s+)?)+)")
 
 
 def _strip(text: str) -> str:
@@ -51,6 +53,22 @@ def _hidden(cell) -> bool:
     return cell["cell_type"] == "code" and "remove-cell" in cell.get("metadata", {}).get("tags", [])
 
 
+def _backing(source: str) -> str:
+    """The parts of a hidden cell that back a number: its ``assert`` statements and its
+    ``quoted(...)`` calls (a number in a comment or an assignment backs nothing)."""
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:
+        return ""
+    parts = []
+    for node in ast.walk(tree):
+        func = getattr(node, "func", None)
+        name = getattr(func, "attr", None) or getattr(func, "id", "")
+        if isinstance(node, ast.Assert) or (isinstance(node, ast.Call) and name == "quoted"):
+            parts.append(ast.get_source_segment(source, node) or "")
+    return "\n".join(parts)
+
+
 def unbacked(path: Path) -> list[tuple[int, str]]:
     """(cell index, number) of every prose number of notebook ``path`` that nothing backs."""
     cells = json.loads(path.read_text(encoding="utf-8"))["cells"]
@@ -61,7 +79,7 @@ def unbacked(path: Path) -> list[tuple[int, str]]:
         backing = ""
         j = i + 1
         while j < len(cells) and _hidden(cells[j]):
-            backing += "".join(cells[j]["source"]) + "\n"
+            backing += _backing("".join(cells[j]["source"])) + "\n"
             j += 1
         for num in prose_numbers("".join(cell["source"])):
             if not re.search(r"(?<![\d.])" + re.escape(num) + r"(?!\d)", backing):

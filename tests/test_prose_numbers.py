@@ -76,3 +76,17 @@ def test_a_hidden_cell_backs_the_numbers_it_asserts(tmp_path):
     path = tmp_path / "page.ipynb"
     path.write_text(json.dumps({"cells": cells}))
     assert unbacked(path) == [(2, "0.43")]      # a visible cell does not back prose
+
+
+def test_only_asserts_and_quotations_back_a_number(tmp_path):
+    cells = [{"cell_type": "markdown", "metadata": {}, "source": ["the delay is 0.42 s, the gain 1.32, the SE 8.1"]},
+             {"cell_type": "code", "metadata": {"tags": ["remove-cell"]}, "outputs": [],
+              "source": ["# the delay is 0.42 s\n", "_gain = 1.32\n", "assert (\n", "    round(se, 1)\n",
+                         "    == 8.1\n", ")\n"]}]
+    path = tmp_path / "page.ipynb"
+    path.write_text(json.dumps({"cells": cells}))
+    assert unbacked(path) == [(0, "0.42"), (0, "1.32")]     # a comment or an assignment backs nothing
+
+
+def test_appendix_tables_are_references():
+    assert prose_numbers("0.38-0.52 s in Tables B.1, B.2, 6.8 and 6.9; Eq A.21") == ["0.38", "0.52"]
