@@ -50,6 +50,27 @@ def test_bad_arguments_are_refused():
     assert E.evidence("E4.3") is None   # a textual erratum
 
 
+def test_catalogue_data_is_checked_when_read():
+    """The catalogue is data (tuken/data/errata/*.toml): a malformed entry names its file, and evidence
+    can be registered only for an erratum the data hold, before the catalogue is read."""
+    from tuken.reproduce.errata import catalogue as C
+    good = {"id": "E3.9", "kind": "misprint", "where": "w", "summary": "s", "printed": "p", "holds": "h"}
+    assert C._entry(good, "3", "ch3.toml").evidence is None
+    with pytest.raises(ValueError, match=r"ch3\.toml: erratum E3\.9: unknown fields \['evidnce'\]"):
+        C._entry({**good, "evidnce": "f"}, "3", "ch3.toml")
+    with pytest.raises(ValueError, match=r"ch3\.toml: erratum E3\.9: missing fields \['holds'\]"):
+        C._entry({k: v for k, v in good.items() if k != "holds"}, "3", "ch3.toml")
+    with pytest.raises(RuntimeError, match="after the catalogue was loaded"):
+        C.evidence_for("E3.9")(lambda: None)
+    # every evidence function is registered for exactly one erratum, and the package exports it
+    names = [e.evidence for e in E.ERRATA if e.evidence]
+    assert len(names) == len(set(names)) == len(C._FUNCTIONS)
+    assert all(getattr(E, n) is C._FUNCTIONS[n] for n in names)
+    # an installed package carries the data files
+    pyproject = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
+    assert '"data/errata/*.toml"' in pyproject
+
+
 def test_summary_table_renders():
     s = E.summary()
     assert len(s.rows) == len(E.ERRATA)
