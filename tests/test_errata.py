@@ -3,13 +3,17 @@
 Each erratum's computed evidence is asserted with its size, so a change in the package
 (or in the typed reference data) that makes an erratum disappear or change fails here.
 """
+import dataclasses
 import importlib
+import numbers
 import re
 from pathlib import Path
 
 import numpy as np
 import pytest
+from prose_numbers import prose_numbers
 
+from tuken import reference
 from tuken.reproduce import errata as E
 from tuken.scorecard import ComparisonTable
 
@@ -94,6 +98,90 @@ def test_scorecard_tables():
     for name, fn in E.TABLES.items():
         t = fn()
         assert isinstance(t, ComparisonTable) and len(t) > 0, name
+
+
+# ------------------------------------------------------------------ the numbers of the catalogue's text
+def _text_numbers(e) -> list[str]:
+    """The decimal numbers of an entry's text, by the prose-number rules of the notebooks
+    (references and inline code are not numbers), and also when a unit letter or a variable
+    follows them (1.30x, 1.601j, 0.988z, 0.6861e-3)."""
+    text = " ; ".join((e.where, e.summary, e.printed, e.holds)).replace("<", " lt ").replace(">", " gt ")  # no HTML
+    return prose_numbers(re.sub(r"(\d)(?=[xjz](?![A-Za-z])|e[-+]?\d)", r"\1 ", text))
+
+
+def _shown_values(result) -> list[float]:
+    """Every number an evidence result shows: an Evidence's values (and t-test rows), a table's
+    printed and computed columns; complex numbers by real part, imaginary part and modulus."""
+    out: list[float] = []
+
+    def add(x):
+        if isinstance(x, (bool, np.bool_, str)) or x is None:
+            return
+        if isinstance(x, (complex, np.complexfloating)):
+            out.extend((x.real, x.imag, abs(x)))
+        elif isinstance(x, (numbers.Number, np.number)):
+            out.append(float(x))
+        elif isinstance(x, (tuple, list, np.ndarray)):
+            for y in x:
+                add(y)
+    if isinstance(result, ComparisonTable):
+        add([(r.printed, r.computed) for r in result])
+    elif result is not None:
+        add([v for _, v in result.values])
+        add(list(getattr(result, "rows", ())))
+    return out
+
+
+def catalogue_number_problems(e, result) -> list[str]:
+    """Why the decimal numbers of entry ``e`` are not backed: each must be listed in ``e.quoted``
+    (and typed as printed in tuken/data/printed) or equal, at the precision written, a value that
+    its evidence ``result`` shows.  Empty when every number is backed."""
+    problems = []
+    nums = _text_numbers(e)
+    try:
+        reference.quoted(*e.quoted)
+    except ValueError as exc:
+        problems.append(f"{e.id}: quoted {exc}")
+    problems += [f"{e.id}: quoted {q} does not occur in the text" for q in e.quoted if q not in nums]
+    shown = np.abs(_shown_values(result))
+    for n in nums:
+        if n in e.quoted:
+            continue
+        half = 0.5 * 10.0 ** -len(n.split(".")[1])
+        if not np.any(np.abs(shown - float(n)) <= half * (1 + 1e-9)):
+            problems.append(f"{e.id}: {n} is neither quoted nor a value its evidence shows "
+                            f"({'textual erratum' if result is None else e.evidence})")
+    return problems
+
+
+def test_catalogue_numbers_are_printed_or_computed(ev):
+    """The errata page renders the catalogue's text by code, so its numbers are checked here with
+    the force of the notebooks' prose-number rule: quoted printed values or the evidence's own."""
+    problems = [p for e in E.ERRATA for p in catalogue_number_problems(e, ev.get(e.id))]
+    assert not problems, problems
+    assert sum(len(_text_numbers(e)) for e in E.ERRATA) > 150
+
+
+def test_a_wrong_catalogue_number_fails(ev):
+    """The check above fails for a computed number edited to a wrong value, for a printed number
+    edited away from its typed value, and for a quotation of a computed number."""
+    e31 = E.by_id("E3.1")
+    assert catalogue_number_problems(e31, ev["E3.1"]) == []
+    wrong = dataclasses.replace(e31, holds=e31.holds.replace("311.8", "311.9"))
+    assert catalogue_number_problems(wrong, ev["E3.1"]) == [
+        "E3.1: 311.9 is neither quoted nor a value its evidence shows (evidence_table_3_1)"]
+    e67 = E.by_id("E6.7")
+    assert any("0.777" in p for p in catalogue_number_problems(
+        dataclasses.replace(e67, holds=e67.holds.replace("0.776", "0.777")), ev["E6.7"]))
+    e63 = E.by_id("E6.3")
+    misquoted = dataclasses.replace(e63, printed="46.17", quoted=("46.17",))
+    assert any("not printed values" in p for p in catalogue_number_problems(misquoted, ev["E6.3"]))
+    ec12 = E.by_id("EC.12")
+    assert any("not printed values" in p for p in catalogue_number_problems(
+        dataclasses.replace(ec12, quoted=ec12.quoted + ("1198.5",)), ev["EC.12"]))
+    textual = E.by_id("EC.2")
+    assert catalogue_number_problems(dataclasses.replace(textual, quoted=()), None) == [
+        "EC.2: 0.95 is neither quoted nor a value its evidence shows (textual erratum)"]
 
 
 # ------------------------------------------------------------------ evidence values

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import html
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -142,7 +143,9 @@ class Erratum:
     ``kind`` (one of :data:`KINDS`), ``summary`` (one line), ``printed``, ``holds`` (what is
     true instead), ``evidence`` (name of a registered evidence function of
     :mod:`tuken.reproduce.errata`, or None for a textual erratum), ``finding`` (where it was
-    recorded)."""
+    recorded), ``quoted`` (the decimal numbers of the text that are printed values, typed as
+    printed in ``tuken/data/printed/``; every other decimal number of the text is a value the
+    evidence shows, at the precision written: ``tests/test_errata.py`` checks both)."""
 
     id: str
     chapter: str
@@ -153,6 +156,7 @@ class Erratum:
     holds: str
     evidence: str | None = None
     finding: str = ""
+    quoted: tuple[str, ...] = ()
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -176,8 +180,39 @@ class Erratum:
                 f"* printed: {self.printed}\n* holds instead: {self.holds}\n* evidence: {ev}"
                 + (f"\n* recorded in: {self.finding}" if self.finding else ""))
 
+    def to_page_markdown(self) -> str:
+        """The entry as the errata page shows it under its heading (MyST Markdown): kind and place,
+        what is printed, what holds instead, and a closed Provenance dropdown with the engineering
+        note and the transcription line numbers (moved out of the reader's text)."""
+        from ...reference import split_line_refs
+        refs: list[str] = []
 
-_FIELDS = ("id", "kind", "where", "summary", "printed", "holds", "finding")
+        def clean(text: str) -> str:
+            text, found = split_line_refs(text)
+            refs.extend(found)
+            return text
+        where, printed, holds = clean(self.where), clean(self.printed), clean(self.holds)
+        lines = [f"*{self.kind}*" + (f"; {where}." if where else "."), "",
+                 f"* **Printed:** {printed}", f"* **Holds instead:** {holds}"]
+        notes = []
+        if self.finding:
+            files = list(dict.fromkeys(re.findall(r"findings_[a-z]+", self.finding)))
+            paths = ", ".join(f"`book/findings/{f}.md`" for f in files)
+            notes.append(f"The engineers' notes on this item: {self.finding} (project file{'s' * (len(files) > 1)} "
+                         f"{paths}, not part of the book).")
+        if refs:
+            notes.append("Transcription references: " + "; ".join(refs) + ".")
+        if notes:
+            lines += ["", "```{dropdown} Provenance", *notes, "```"]
+        if self.evidence is None:
+            lines += ["", "*Textual erratum: quoted from the text or the listing; nothing to compute.*"]
+        return "\n".join(lines)
+
+    def _repr_markdown_(self) -> str:
+        return self.to_page_markdown()
+
+
+_FIELDS = ("id", "kind", "where", "summary", "printed", "holds", "finding", "quoted")
 ERRATA: tuple[Erratum, ...] = ()
 _IDS: dict[str, Erratum] = {}
 
@@ -189,10 +224,13 @@ def _entry(d: dict, chapter: str, name: str) -> Erratum:
     if unknown or missing:
         raise ValueError(f"tuken/data/errata/{name}: erratum {ident}: "
                          + (f"unknown fields {sorted(unknown)}" if unknown else f"missing fields {sorted(missing)}"))
-    if not all(isinstance(v, str) for v in d.values()):
-        raise ValueError(f"tuken/data/errata/{name}: erratum {ident}: every field must be a string")
+    quoted = d.get("quoted", [])
+    if not (all(isinstance(v, str) for k, v in d.items() if k != "quoted")
+            and isinstance(quoted, list) and all(isinstance(q, str) for q in quoted)):
+        raise ValueError(f"tuken/data/errata/{name}: erratum {ident}: every field must be a string "
+                         "('quoted' a list of strings)")
     return Erratum(d["id"], chapter, d["where"], d["kind"], d["summary"], d["printed"], d["holds"],
-                   _FOR.get(ident), d.get("finding", ""))
+                   _FOR.get(ident), d.get("finding", ""), tuple(quoted))
 
 
 def load() -> tuple[Erratum, ...]:

@@ -57,9 +57,13 @@ def evidence_table_4_3_sse() -> Evidence:
     err2 = abs(r2["b_1"] / true["b_1"] - 1)
     sse3 = [d["SSE"] for d in rows3]
     err3 = [abs(d["b_1"] / true["b_1"] - 1) for d in rows3]
+    cmi = [d["SSE"] for d in t2.where(method="CMI")]
     vals = (("printed Table 4.2 CMI 50 %: b1 error [%]", 100 * err2), ("printed Table 4.2 CMI 50 %: SSE", r2["SSE"]),
             ("printed Table 4.3 50 %: b1 errors [%]", tuple(100 * np.array(err3))), ("printed Table 4.3 50 %: SSE", tuple(sse3)),
-            ("SSE ratio 4.3 / 4.2 (min)", min(sse3) / r2["SSE"]))
+            ("SSE ratio 4.3 / 4.2 (min)", min(sse3) / r2["SSE"]),
+            ("printed Table 4.3, noisy rows: SSE min, max", (min(d["SSE"] for d in t3.as_dicts() if d["NSR"]),
+                                                             max(t3.column("SSE")))),
+            ("printed Table 4.2, CMI rows: SSE min, max", (min(cmi), max(cmi))))
     holds = bool(min(sse3) / r2["SSE"] > 10)
     return Evidence("Table 4.3 vs Table 4.2 SSE", vals,
                     "for parameter errors of the same size the SSEs differ by 10-1000x: the two tables cannot "

@@ -71,7 +71,8 @@ def evidence_safe_plant() -> Evidence:
     c = np.array(eq531["num"], float) / np.array(eq531["den"], float)
     s_engine, s_zoh = safe_controller("engine").S, safe_controller("eq4.35").S
     vals = (("ENGINE b1, b2 (listing)", tuple(be)), ("ZOH of Eq 4.35 b1, b2", tuple(bz)),
-            ("ratio b (listing / ZOH)", tuple(be / bz)), ("implied throttle gain", gu["num"][0] * float(np.mean(be / bz))),
+            ("ratio b (listing / ZOH)", tuple(be / bz)), ("listing b above the ZOH [%]", tuple(100 * (be / bz - 1))),
+            ("implied throttle gain", gu["num"][0] * float(np.mean(be / bz))),
             ("printed Eq 4.35 throttle gain", gu["num"][0]), ("a1, a2 listing - ZOH", tuple(ae[1:] - az[1:])),
             ("Eq 5.31 as a constant (printed num/den)", tuple(c)), ("4.15/5.55", gd["num"][0] / gu["num"][0]),
             ("S (listing plant)", tuple(s_engine)), ("S (ZOH of Eq 4.35)", tuple(s_zoh)))

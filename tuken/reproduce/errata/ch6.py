@@ -71,7 +71,8 @@ def evidence_eq_6_13() -> Evidence:
     s_fixed = s.copy()
     s_fixed[1] = 10 * s[1]
     vals = (("printed S(1)", float(np.polyval(s, 1))), ("S(1) with 461.6 for 46.16", float(np.polyval(s_fixed, 1))),
-            ("printed T(1) (Eq 6.14)", t1))
+            ("printed T(1) (Eq 6.14)", t1),
+            ("z^2 coefficient that gives S(1) = T(1)", t1 - float(np.polyval(s, 1)) + float(s[1])))
     holds = bool(abs(np.polyval(s_fixed, 1) - t1) < 0.05 and abs(np.polyval(s, 1) - t1) > 100)
     return Evidence("Eq 6.13: S(1) = T(1)", vals, "46.16 is a dropped digit of 461.6.", holds)
 
@@ -102,6 +103,7 @@ def evidence_eq_6_12_6_13() -> Evidence:
                  np.convolve(hB, np.abs(s_fixed)))
     resid = cl_fixed - target
     vals = (("z^4 coefficient, printed R and S (46.16)", float(cl[2])),
+            ("S z^2 coefficient, read with E6.3", s_fixed[1]),
             ("z^4 coefficient with 461.6", float(cl_fixed[2])), ("needed for (z-a)^3 z^3", float(target[2])),
             ("residuals with 461.6, z^5 .. z^0", tuple(resid[1:])),
             ("rounding bound of each residual", tuple(bound[1:])),
