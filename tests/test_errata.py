@@ -184,6 +184,36 @@ def test_a_wrong_catalogue_number_fails(ev):
         "EC.2: 0.95 is neither quoted nor a value its evidence shows (textual erratum)"]
 
 
+def test_the_page_renders_every_entry_from_the_catalogue():
+    """notebooks/errata.ipynb: each erratum has its heading (the catalogue's summary) followed by a
+    code cell that renders the entry from the catalogue (input hidden, MyST output), in catalogue
+    order within each chapter; no entry text is typed into the page."""
+    import json
+    cells = json.loads((ROOT / "notebooks" / "errata.ipynb").read_text(encoding="utf-8"))["cells"]
+    seen = []
+    for i, c in enumerate(cells):
+        m = re.fullmatch(r"### (E[0-9A-C]+\.\d+): (.*)", "".join(c["source"]))
+        if c["cell_type"] != "markdown" or not m:
+            continue
+        e = E.by_id(m.group(1))
+        assert m.group(2) == e.summary, e.id
+        j = i + 1
+        while "remove-cell" in cells[j]["metadata"].get("tags", []):
+            j += 1
+        entry = cells[j]
+        assert "".join(entry["source"]) == f"E.by_id({e.id!r})", e.id
+        assert "remove-input" in entry["metadata"]["tags"], e.id
+        assert entry["metadata"]["mystnb"] == {"markdown_format": "myst"}, e.id
+        seen.append(e.id)
+    assert sorted(seen) == sorted(e.id for e in E.ERRATA)
+    for c in cells:
+        if c["cell_type"] == "markdown":
+            assert "**Holds instead:**" not in "".join(c["source"])
+    md = E.by_id("E4.1")._repr_markdown_()
+    assert md.startswith("*claim does not hold*; Sec 4.2.\n") and "Transcription references: l. 336, 359." in md
+    assert "```{dropdown} Provenance" in md and "*Textual erratum" in E.by_id("E4.3").to_page_markdown()
+
+
 # ------------------------------------------------------------------ evidence values
 def test_chapter_3(ev):
     t = ev["E3.1"]

@@ -18,13 +18,13 @@ CEILING = {
     "appendix_b_tables.ipynb": 0,
     "ch7_conclusions.ipynb": 0,
     "scorecard.ipynb": 0,
+    "errata.ipynb": 0,        # the entries are rendered from the catalogue, checked in tests/test_errata.py
     "ch3_system_modelling.ipynb": 52,
     "ch4_parameter_estimation.ipynb": 28,
     "ch5_1_epa_cycle.ipynb": 14,
     "ch5_controller_design.ipynb": 33,
     "ch6_1_self_tuning.ipynb": 89,
     "ch6_2_adaptive_comparison.ipynb": 19,
-    "errata.ipynb": 117,
     # pages added after the rule, not yet converted (grid values and printed inputs in their prose)
     "ch8_robustness.ipynb": 14,
     "toolkit_own_data.ipynb": 6,

@@ -187,10 +187,16 @@ class Erratum:
         from ...reference import split_line_refs
         refs: list[str] = []
 
+        lines_seen: set[str] = set()
+
         def clean(text: str) -> str:
-            text, found = split_line_refs(text)
-            refs.extend(found)
-            return text
+            cleaned, found = split_line_refs(text)
+            for ref in found:       # a line already cited (the place usually lists them all) is not repeated
+                numbers = set(re.findall(r"\d+", ref))
+                if not numbers <= lines_seen:
+                    refs.append(ref)
+                    lines_seen.update(numbers)
+            return cleaned.lstrip(";, ") if found else text
         where, printed, holds = clean(self.where), clean(self.printed), clean(self.holds)
         lines = [f"*{self.kind}*" + (f"; {where}." if where else "."), "",
                  f"* **Printed:** {printed}", f"* **Holds instead:** {holds}"]
@@ -198,8 +204,12 @@ class Erratum:
         if self.finding:
             files = list(dict.fromkeys(re.findall(r"findings_[a-z]+", self.finding)))
             paths = ", ".join(f"`book/findings/{f}.md`" for f in files)
-            notes.append(f"The engineers' notes on this item: {self.finding} (project file{'s' * (len(files) > 1)} "
-                         f"{paths}, not part of the book).")
+            plural = "s" * (len(files) > 1)
+            if self.finding == ", ".join(files):      # the note file only, no item in it
+                notes.append(f"The engineers' notes on this item: project file{plural} {paths} (not part of the book).")
+            else:
+                notes.append(f"The engineers' notes on this item: {self.finding} (project file{plural} {paths}, "
+                             "not part of the book).")
         if refs:
             notes.append("Transcription references: " + "; ".join(refs) + ".")
         if notes:
