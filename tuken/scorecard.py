@@ -549,15 +549,15 @@ class Scorecard:
 
 # ----------------------------------------------------------------------------- the on-disk cache
 def source_hash() -> str:
-    """SHA-256 (first 16 hex digits) over every ``.py`` and ``.json`` file of the ``tuken`` package.
+    """SHA-256 (first 16 hex digits) over every file of the ``tuken`` package (bytecode aside).
 
-    Any change to the package's code, its printed reference data or its cached campaign results
-    changes the key, so a cached scorecard is never stale.
+    Any change to the package's code, its printed reference data, its errata catalogue, its
+    schedule or its cached campaign results changes the key, so a cached scorecard is never stale.
     """
     root = Path(__file__).resolve().parent
     h = hashlib.sha256()
     for path in sorted(root.rglob("*")):
-        if path.suffix in (".py", ".json", ".toml") and "__pycache__" not in path.parts:
+        if path.is_file() and path.suffix != ".pyc" and "__pycache__" not in path.parts:
             h.update(path.relative_to(root).as_posix().encode())
             h.update(path.read_bytes())
     return h.hexdigest()[:16]
