@@ -106,3 +106,22 @@ def test_identify_step_bad_inputs():
         identify_step(np.full(500, np.nan), 100.0)
     with pytest.raises(NoInformationError, match="no response"):   # flat record: nothing to identify
         identify_step(y, 100.0, models=(1, 2))
+
+
+@pytest.mark.parametrize("method", ["pmf", "srivc"])
+def test_step_candidates_carry_the_core_covariance_and_fit_measures(method):
+    """identify_step runs identify's core: each candidate has its covariance, standard errors
+    and fit measures, and the standard errors describe the scatter of the estimates."""
+    est = []
+    for seed in range(6):
+        y = step_record([6.0], [1.0, 3.8, 4.5], 0.4, 100.0, noise_std=2.0, seed=seed)
+        c = identify_step(y, 100.0, models=(2,), method=method).candidate(2)
+        assert c.P.shape == (3, 3) and np.all(np.isfinite(c.se)) and np.all(c.se > 0)
+        assert 90.0 < c.fit < 100.0 and 0.99 < c.r2 < 1.0 and c.F > 1e3
+        est.append(c.theta)
+        se = c.se
+    sd = np.std(est, axis=0, ddof=1)
+    # 6 seeds: the sample SD of a normal estimate lies within 0.4..1.6 of the true SD (95 %)
+    assert np.all(sd > 0.3 * se) and np.all(sd < 2.5 * se), (sd, se)
+    g = c.tf
+    assert g.delay_s == c.delay_s and np.isclose(float(g.dcgain()), c.gain)

@@ -3,18 +3,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import control
 import numpy as np
 
-from .discretize import DiscreteModel, discretize, sampled_step_response
+from .discretize import sampled_step_response
 from .models import resolve_structure, structure_name
+from .srivc import ModelView
 
 __all__ = ["Candidate", "StepIdentification"]
 
 
 
 @dataclass(frozen=True)
-class Candidate:
+class Candidate(ModelView):
     """One identified model: ``num(s)/den(s) * exp(-delay_s s)``.
 
     Fields
@@ -27,6 +27,10 @@ class Candidate:
         methods: unstable or failed).  theta : ``[a1..an, b1..]`` (listing order).
     method, h, n_window : method name, sampling period, error-window length.
     aic, yic : information criteria (NaN if not computed); see ``identify_step``.
+    iterations : SRIVC iterations (0 for the PMF methods).
+    P : covariance estimate of :attr:`theta` (SRIVC's, else the output-error one; None if
+        rejected); ``se`` its standard errors.  fit, r2, F : fit measures of
+        :class:`~tuken.ident.Identification` over the error window.
     """
 
     model: int
@@ -41,10 +45,10 @@ class Candidate:
     aic: float = float("nan")
     yic: float = float("nan")
     iterations: int = 0
-
-    @property
-    def theta(self) -> np.ndarray:
-        return np.concatenate([self.den[1:], self.num])
+    P: np.ndarray | None = field(default=None, repr=False)
+    fit: float = float("nan")
+    r2: float = float("nan")
+    F: float = float("nan")
 
     @property
     def order(self) -> int:
@@ -54,19 +58,6 @@ class Candidate:
     def delay_steps(self) -> float:
         """Delay in sampling periods (may be fractional for refined delays)."""
         return self.delay_s / self.h
-
-    @property
-    def tf(self) -> control.TransferFunction:
-        """Continuous delay-free part as ``control.TransferFunction``; the delay is kept as its
-        attribute ``delay_s`` (so ``pole_placement(c.tf, h=...)`` sees it)."""
-        g = control.tf(self.num, self.den)
-        g.delay_s = float(self.delay_s)
-        return g
-
-    def tf_pade(self, order: int = 3) -> control.TransferFunction:
-        """The model with the delay replaced by its Pade approximation of ``order``."""
-        g = control.tf(self.num, self.den)
-        return g if self.delay_s == 0 else g * control.tf(*control.pade(float(self.delay_s), order))
 
     @property
     def poles(self) -> np.ndarray:
@@ -116,11 +107,6 @@ class Candidate:
         if q is None or q[1] <= 0:
             return None
         return float(np.sqrt(q[1]))
-
-    def discretize(self, h: float | None = None, method: str = "zoh") -> DiscreteModel:
-        """Sampled model (``DiscreteModel``: ``.tf`` with dt = h, ``.delay_s``,
-        ``.delay_steps``).  Default h: the identification sampling period."""
-        return discretize(self.num, self.den, self.h if h is None else h, self.delay_s, method)
 
     def response(self, t, step_time: float, amplitude: float) -> np.ndarray:
         """Exact sampled response to ``amplitude`` stepped at ``step_time`` (delay added)."""

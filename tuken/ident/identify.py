@@ -51,15 +51,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import control
 import numpy as np
 import scipy.optimize
 
 from ._checks import NoInformationError, finite_array, positive
+from .discretize import sampled_step_response
 from .models import resolve_structure, siso_regression, structure_of
-from .pmf import pmf_moments
+from .pmf import pmf_moments, step_moments
 from .rls import UDRLS, batch_least_squares
-from .srivc import ThetaView, _zoh_response, simulate, srivc
+from .srivc import ModelView, _zoh_response, simulate, srivc, srivc_step
 
 __all__ = ["Identification", "identify", "choose_lam", "CRITERIA", "IDENTIFY_METHODS", "MIN_F"]
 
@@ -70,7 +70,7 @@ MIN_F = 10.0
 
 
 @dataclass(frozen=True, eq=False)
-class Identification(ThetaView):
+class Identification(ModelView):
     """Result of :func:`identify`: ``num(s)/den(s) e^{-delay_s s}``.
 
     Attributes
@@ -116,36 +116,10 @@ class Identification(ThetaView):
         """Preset number 1-6 when the structure is one of the dissertation's, else (n, m)."""
         return structure_of(*self.structure)
 
-    @property
-    def tf(self) -> control.TransferFunction:
-        """Delay-free continuous model as ``control.TransferFunction`` (MISO: 1 x r); the
-        delay is kept as its attribute ``delay_s`` (python-control has no delay type; use
-        :meth:`tf_pade` for a rational approximation)."""
-        if np.ndim(self.num) == 1:
-            g = control.tf(self.num, self.den)
-        else:
-            g = control.tf([[list(r) for r in self.num]], [[list(self.den)] * len(self.num)])
-        g.delay_s = self.delay_s
-        return g
-
-    def tf_pade(self, order: int = 3) -> control.TransferFunction:
-        """SISO model with the delay replaced by its Pade approximation of ``order``."""
-        if np.ndim(self.num) != 1:
-            raise ValueError("tf_pade is for single-input models")
-        g = control.tf(self.num, self.den)
-        if self.delay_s == 0:
-            return g
-        return g * control.tf(*control.pade(float(self.delay_s), order))
-
     def simulate(self, u=None) -> np.ndarray:
         """Model output for the input ``u`` (default the identification input)."""
         u = self.u if u is None else finite_array(u, "u", ndim=(1, 2))
         return simulate(self.num, self.den, self.h, u, self.delay_s)
-
-    def discretize(self, h: float | None = None, method: str = "zoh"):
-        """Sampled SISO model (:class:`~tuken.ident.DiscreteModel`); default h: the record's."""
-        from .discretize import discretize
-        return discretize(self.num, self.den, self.h if h is None else h, float(self.delay_s), method)
 
     def plot(self, ax=None):
         """Measured output against the simulated model output.  Returns the Figure."""
@@ -193,19 +167,28 @@ def _shift(mom, d):
     return out
 
 
-def _pmf_ls(ymom, umoms, n, m, lam, estimator="ls"):
-    """PMF regression of every input stacked: returns (den, num (r, m+1))."""
+def _pmf_ls(ymom, umoms, n, m, lam, estimator="ls", rows=None, p0=1e10):
+    """The PMF fit (Appendix A regression of every input stacked, any (n, m)).
+
+    ``estimator``: ``"ls"`` batch least squares over the rows ``rows`` (bool mask, default
+    all); ``"rud"`` the listing's U-D recursive least squares (forgetting 1, theta(0) = 0,
+    P(0) = ``p0`` I) over the rows n+1 .. of ``rows`` (default: to the end), skipping the
+    all-zero rows (an exact no-op of the update).  Returns (den, num (r, m+1))."""
     target, Phi0 = siso_regression((n, m), ymom[: n + 1], umoms[0], lam)
     cols = [Phi0]
     for um in umoms[1:]:
         cols.append(siso_regression((n, m), ymom[: n + 1], um, lam)[1][:, n:])
     Phi = np.column_stack(cols)
     if estimator == "ls":
-        theta = batch_least_squares(Phi, target)
-    else:                                        # the listing's rud, P(0) = 1e10 I
-        est = UDRLS(Phi.shape[1], p0=1e10)
-        for j in range(n + 1, target.size):
-            est.update(Phi[j], target[j])
+        theta = batch_least_squares(Phi if rows is None else Phi[rows], target if rows is None else target[rows])
+    else:
+        est = UDRLS(Phi.shape[1], p0=p0)
+        js = np.arange(n + 1, target.size) if rows is None else np.flatnonzero(rows)
+        for j in js[js >= n + 1]:
+            row = Phi[j]
+            if target[j] == 0.0 and not row.any():
+                continue
+            est.update(row, target[j])
         theta = est.theta
     return np.r_[1.0, theta[:n]], theta[n:].reshape(len(umoms), m + 1)
 
@@ -214,11 +197,14 @@ def _stable(den, num):
     return bool(np.all(np.isfinite(den)) and np.all(np.isfinite(num)) and np.all(np.roots(den).real < 0))
 
 
-def _sse(num, den, h, U, y, delay):
+def _sse(num, den, h, U, y, delay, ewin=None):
+    """Sum of squared simulation errors over the samples ``ewin`` (default all); inf if unstable."""
     if not _stable(den, num):
         return np.inf
     with np.errstate(all="ignore"):
         r = y - simulate(num, den, h, U, delay)
+        if ewin is not None:
+            r = r[ewin]
         v = float(r @ r)
     return v if np.isfinite(v) else np.inf
 
@@ -246,8 +232,67 @@ def _lam_grid(N, h, n_grid):
     return np.geomspace(2.0 / (N * h), 1.0 / h, n_grid)
 
 
-def _grid_search(U, y, h, nm, lam, delays, n_grid=12, estimator="ls"):
-    """Best (lam, delay, den, num, sse) of the PMF fit over the lam and integer-delay grids.
+@dataclass(frozen=True)
+class FitRules:
+    """How the core fit (:func:`_fit_structure`) treats a record: the options by which the
+    step-test front end (:func:`tuken.ident.identify_step`) differs from :func:`identify`.
+
+    rows, ewin : bool masks of the samples in the PMF/SRIVC equations and in the SSE and
+        fit measures (None: all).
+    refine : refine a searched delay below the grid step.
+    span_pmf, span_srivc : half-width of the refinement interval, in sampling periods.
+    xatol_pmf, xatol_srivc : tolerance of the refinement [s] (None: 1e-4 h).
+    srivc_iter, search_iter : SRIVC iteration limits of the fit and of each trial delay of
+        the refinement (None: ``max_iter`` and ``min(max_iter, 10)``).
+    srivc_tol : relative-change tolerance of SRIVC (:func:`tuken.ident.srivc`).
+    srivc_if_better : keep an SRIVC iterate only if its SSE is below the PMF start's
+        (the step front end) instead of whenever it is a stable model.
+    step : None, or ``(t_step, amplitude)`` when the input is the step
+        ``amplitude * 1(t - t_step)``: its Poisson moments and the model responses are then
+        computed in closed form at any real delay (:func:`~tuken.ident.step_moments`,
+        :func:`~tuken.ident.sampled_step_response`, :func:`~tuken.ident.srivc_step`)
+        instead of by ZOH filtering of the sampled input (the same to round-off).
+    """
+
+    rows: object = None
+    ewin: object = None
+    refine: bool = True
+    span_pmf: float = 1.0
+    span_srivc: float = 2.0
+    xatol_pmf: float | None = None
+    xatol_srivc: float | None = None
+    srivc_iter: int | None = None
+    search_iter: int | None = None
+    srivc_tol: float = 1e-7
+    srivc_if_better: bool = False
+    step: tuple | None = None
+
+
+_GENERAL = FitRules()
+
+
+def _input_moments(U, h, lam, n, delay, step=None):
+    """Poisson moments of the (delayed) input: ZOH filtering, or the closed form of a step."""
+    if step is None:
+        return _u_moments(U, h, lam, n, delay)
+    return [step_moments(step[1], step[0] + delay, h * np.arange(U.shape[0]), lam, order=n)]
+
+
+def _model_sse(num, den, h, U, y, delay, ewin=None, step=None):
+    """:func:`_sse`, with the closed-form step response for a step input."""
+    if step is None:
+        return _sse(num, den, h, U, y, delay, ewin)
+    if not _stable(den, num):
+        return np.inf
+    r = y - sampled_step_response(np.ravel(num), den, h * np.arange(y.size), step[0] + delay, step[1])
+    if ewin is not None:
+        r = r[ewin]
+    return float(r @ r)
+
+
+def _grid_search(U, y, h, nm, lam, delays, n_grid=12, estimator="ls", rows=None, ewin=None, step=None):
+    """Best (lam, delay, den, num, sse, sses) of the PMF fit over the lam and integer-delay
+    grids (``sses``: the SSE at every delay of the grid, at the best lam).
 
     Two stages (cost): every lam on a coarse delay grid (about 15 delays), then every delay
     at the best lam."""
@@ -255,49 +300,56 @@ def _grid_search(U, y, h, nm, lam, delays, n_grid=12, estimator="ls"):
     delays = list(delays)
     if len(lams) > 1 and len(delays) > 20:
         coarse = delays[:: int(np.ceil(len(delays) / 15))]
-        lm = _grid(U, y, h, nm, lams, coarse, estimator)[0]
-        return _grid(U, y, h, nm, [lm], delays, estimator)
-    return _grid(U, y, h, nm, lams, delays, estimator)
+        lm = _grid(U, y, h, nm, lams, coarse, estimator, rows, ewin, step)[0]
+        return _grid(U, y, h, nm, [lm], delays, estimator, rows, ewin, step)
+    return _grid(U, y, h, nm, lams, delays, estimator, rows, ewin, step)
 
 
-def _grid(U, y, h, nm, lams, delays, estimator):
+def _grid(U, y, h, nm, lams, delays, estimator, rows=None, ewin=None, step=None):
     n, m = nm
-    best = (lams[0], delays[0], None, None, np.inf)
+    best = (lams[0], delays[0], None, None, np.inf, np.full(len(delays), np.inf))
     for lm in lams:
         ymom = pmf_moments(y, h, lm, order=n, hold="foh" if estimator == "ls" else "zoh")
-        um0 = _u_moments(U, h, lm, n, 0.0)
-        for dl in delays:
+        um0 = _u_moments(U, h, lm, n, 0.0) if step is None else None
+        sses = np.full(len(delays), np.inf)
+        for i, dl in enumerate(delays):
             d = int(round(dl / h))
+            umoms = [_shift(um, d) for um in um0] if step is None else _input_moments(U, h, lm, n, d * h, step)
             with np.errstate(all="ignore"):
                 try:
-                    den, num = _pmf_ls(ymom, [_shift(um, d) for um in um0], n, m, lm, estimator)
+                    den, num = _pmf_ls(ymom, umoms, n, m, lm, estimator, rows)
                 except (np.linalg.LinAlgError, ValueError):
                     continue
-            s = _sse(num, den, h, U, y, d * h)
+            s = sses[i] = _model_sse(num, den, h, U, y, d * h, ewin, step)
             if s < best[4]:
-                best = (lm, d * h, den, num, s)
+                best = (lm, d * h, den, num, s, sses)
     return best
 
 
-def _sensitivity_P(num, den, h, U, y, delay, sse):
-    """sigma^2 (Psi^T Psi)^-1, Psi = d yhat / d theta by finite differences."""
+def _sensitivity_P(num, den, h, U, y, delay, sse, ewin=None):
+    """sigma^2 (Psi^T Psi)^-1 over the samples ``ewin``, Psi = d yhat / d theta by finite
+    differences (the output-error information matrix), sigma^2 = SSE / (N - p)."""
     theta = np.r_[den[1:], np.ravel(num)]
     n = den.size - 1
     shape = np.shape(num)
-    base = simulate(num, den, h, U, delay)
-    psi = np.empty((y.size, theta.size))
+    sel = slice(None) if ewin is None else ewin
+    base = simulate(num, den, h, U, delay)[sel]
+    psi = np.empty((base.size, theta.size))
     for i in range(theta.size):
         d = 1e-6 * max(abs(theta[i]), 1e-3)
         th = theta.copy()
         th[i] += d
-        psi[:, i] = (simulate(th[n:].reshape(shape), np.r_[1.0, th[:n]], h, U, delay) - base) / d
+        psi[:, i] = (simulate(th[n:].reshape(shape), np.r_[1.0, th[:n]], h, U, delay)[sel] - base) / d
     try:
-        return sse / max(y.size - theta.size, 1) * np.linalg.inv(psi.T @ psi)
+        return sse / max(base.size - theta.size, 1) * np.linalg.inv(psi.T @ psi)
     except np.linalg.LinAlgError:
         return np.full((theta.size, theta.size), np.nan)
 
 
-def _measures(y, sse, theta, P, n_delay):
+def _measures(y, sse, theta, P, n_delay, ewin=None):
+    """(fit %, r2, AIC, YIC, F) of a model with SSE ``sse`` over the samples ``ewin`` of y."""
+    if ewin is not None:
+        y = y[ewin]
     N = y.size
     p = theta.size + n_delay
     yc = y - np.mean(y)
@@ -309,92 +361,121 @@ def _measures(y, sse, theta, P, n_delay):
     with np.errstate(all="ignore"):
         yic = float(np.log(s2 / (syy / N)) + np.log(np.mean(np.abs(np.diag(P)) / theta ** 2)))
         s0 = float(y @ y)
-        if sse <= 1e-20 * s0 and s0 > 0:
+        if s0 <= 0 or not np.isfinite(sse):
+            F = 0.0
+        elif sse <= 1e-20 * s0:
             F = np.inf
         else:
-            F = float(((s0 - sse) / p) / (sse / max(N - p, 1))) if s0 > 0 else 0.0
+            F = float(((s0 - sse) / p) / (sse / max(N - p, 1)))
     return float(fit), float(r2), float(aic), yic, F
 
 
-def _fit_structure(U, y, h, nm, method, delay_mode, delays, lam, max_iter):
+def _result(U, y, h, nm, method, den, num, delay, sse, lam, its, conv, P=None, n_delay=0, ewin=None):
+    """The result fields of one fitted structure: model, covariance (``P``: SRIVC's, else the
+    output-error one) and fit measures, all over the samples ``ewin``."""
+    if P is None:
+        P = _sensitivity_P(num, den, h, U, y, delay, sse, ewin)
+    num = np.atleast_2d(num)
+    theta = np.r_[den[1:], np.ravel(num)]
+    fit, r2, aic, yic, F = _measures(y, sse, theta, P, n_delay, ewin)
+    return dict(structure=nm, method=method, den=np.asarray(den, float),
+                num=np.asarray(num[0] if U.shape[1] == 1 else num, float), delay_s=delay, h=h, lam=float(lam),
+                P=P, sse=float(sse), fit=fit, r2=r2, aic=aic, yic=yic, F=F, iterations=int(its),
+                converged=bool(conv))
+
+
+def _fit_structure(U, y, h, nm, method, delay_mode, delays, lam, max_iter, rules=_GENERAL):
+    """The one fit of a structure ``nm`` to a record, for :func:`identify` and
+    :func:`~tuken.ident.identify_step`: PMF start over the lam/delay grids, SRIVC (or the
+    PMF delay refinement), covariance and fit measures.  ``rules``: :class:`FitRules`.
+    Returns the :class:`Identification` fields plus ``sse_grid`` (SSE of the PMF start at
+    every grid delay), or None when no delay of the grid gives a stable model."""
     n, m = nm
     r_in = U.shape[1]
+    rows, ewin, step = rules.rows, rules.ewin, rules.step
     if delay_mode == "fixed":
         grid = [float(np.ravel(delays)[0])] if r_in == 1 else [0.0]
     else:
         grid = list(delays)
     estimator = "rud" if method == "pmf-1991" else "ls"
-    lam_used, d0, den, num, sse = _grid_search(U, y, h, nm, lam, grid if delay_mode == "search" else [0.0],
-                                               estimator=estimator)
+    hold = "foh" if estimator == "ls" else "zoh"
+    lam_used, d0, den, num, sse, sse_grid = _grid_search(U, y, h, nm, lam, grid if delay_mode == "search" else [0.0],
+                                                         estimator=estimator, rows=rows, ewin=ewin, step=step)
     if delay_mode == "fixed":
         # exact (fractional / per-input) delays: PMF fit at the given delay(s)
         dl = np.broadcast_to(np.asarray(delays, float), (r_in,))
-        ymom = pmf_moments(y, h, lam_used, order=n, hold="foh" if estimator == "ls" else "zoh")
-        umoms = [_u_moments(U[:, [k]], h, lam_used, n, float(dl[k]))[0] for k in range(r_in)]
+        ymom = pmf_moments(y, h, lam_used, order=n, hold=hold)
+        umoms = [_input_moments(U[:, [k]], h, lam_used, n, float(dl[k]), step)[0] for k in range(r_in)]
         with np.errstate(all="ignore"):
-            den, num = _pmf_ls(ymom, umoms, n, m, lam_used, estimator)
+            den, num = _pmf_ls(ymom, umoms, n, m, lam_used, estimator, rows)
         delay = dl.copy() if r_in > 1 else float(dl[0])
-        sse = _sse(num, den, h, U, y, delay)
+        sse = sse_grid = _model_sse(num, den, h, U, y, delay, ewin, step)
     else:
         delay = d0
     if den is None:
         return None
-    its, conv = 0, True
+    search = delay_mode == "search" and rules.refine
+    its, conv, P = 0, True, None
     if method == "srivc":
-        def run(dl, start, iters=max_iter):
+        n_fit = max_iter if rules.srivc_iter is None else rules.srivc_iter
+        n_search = min(max_iter, 10) if rules.search_iter is None else rules.search_iter
+
+        def run(dl, start, iters):
+            if step is not None:
+                return srivc_step(y, step[1], step[0] + dl, nm, h, start[0], start[1][0], window=rows,
+                                  err_window=ewin, max_iter=iters, tol=rules.srivc_tol)
             return srivc(U if r_in > 1 else U[:, 0], y, nm, h, start[0], start[1] if r_in > 1 else start[1][0],
-                         dl, max_iter=iters)
+                         dl, rows, ewin, max_iter=iters, tol=rules.srivc_tol)
+
+        def better(r, ref, strict):
+            return r.valid and (not rules.srivc_if_better or (r.sse < ref if strict else r.sse <= ref))
 
         start = (den, num)
         if not np.all(np.isfinite(den)) or not np.all(np.isfinite(num)):
             return None
-        res = run(delay, start)
-        if res.valid:
+        res = run(delay, start, n_fit)
+        if better(res, sse, True):
             den, num, sse, its, conv = res.den, np.atleast_2d(res.num), res.sse, res.iterations, res.converged
             P = res.P
             start = (den, num)
         elif not np.isfinite(sse):
             return None
-        else:
-            P = None
-        if delay_mode == "search":
-            lo, hi = max(0.0, delay - 2 * h), min(grid[-1], delay + 2 * h)
+        if search:
+            span = rules.span_srivc * h
+            lo, hi = max(0.0, delay - span), min(grid[-1], delay + span)
 
             def obj(dl):
-                r = run(dl, start, min(max_iter, 10))
+                r = run(dl, start, n_search)
                 return r.sse if r.valid else 1e300
-            opt = scipy.optimize.minimize_scalar(obj, bounds=(lo, hi), method="bounded",
-                                                 options={"xatol": 1e-4 * h})
-            r = run(float(opt.x), start)
-            if r.valid and r.sse <= sse:
+            xatol = 1e-4 * h if rules.xatol_srivc is None else rules.xatol_srivc
+            opt = scipy.optimize.minimize_scalar(obj, bounds=(lo, hi), method="bounded", options={"xatol": xatol})
+            r = run(float(opt.x), start, n_fit)
+            if r.valid and (r.sse < sse if rules.srivc_if_better else r.sse <= sse):
                 den, num, sse, delay = r.den, np.atleast_2d(r.num), r.sse, float(opt.x)
                 its, conv, P = r.iterations, r.converged, r.P
-        if P is None:
-            P = _sensitivity_P(num, den, h, U, y, delay, sse)
     else:
         if not np.isfinite(sse):
             return None
-        if delay_mode == "search" and method == "pmf":
+        if search and method == "pmf":
             ymom = pmf_moments(y, h, lam_used, order=n, hold="foh")
 
             def fit_at(dl):
                 with np.errstate(all="ignore"):
-                    dn, nm_ = _pmf_ls(ymom, _u_moments(U, h, lam_used, n, dl), n, m, lam_used)
-                return dn, nm_, _sse(nm_, dn, h, U, y, dl)
-            lo, hi = max(0.0, delay - h), min(grid[-1], delay + h)
+                    dn, nm_ = _pmf_ls(ymom, _input_moments(U, h, lam_used, n, dl, step), n, m, lam_used, "ls", rows)
+                return dn, nm_, _model_sse(nm_, dn, h, U, y, dl, ewin, step)
+            span = rules.span_pmf * h
+            lo, hi = max(0.0, delay - span), min(grid[-1], delay + span)
+            xatol = 1e-4 * h if rules.xatol_pmf is None else rules.xatol_pmf
             opt = scipy.optimize.minimize_scalar(lambda dl: min(fit_at(dl)[2], 1e300), bounds=(lo, hi),
-                                                 method="bounded", options={"xatol": 1e-4 * h})
+                                                 method="bounded", options={"xatol": xatol})
             d2 = float(opt.x)
             dn2, nm2, s2 = fit_at(d2)
             if s2 < sse:
                 den, num, sse, delay = dn2, nm2, s2, d2
-        P = _sensitivity_P(num, den, h, U, y, delay, sse)
-    num_out = num[0] if r_in == 1 else num
-    theta = np.r_[den[1:], np.ravel(num)]
-    fit, r2, aic, yic, F = _measures(y, sse, theta, P, 1 if delay_mode == "search" else 0)
-    return dict(structure=nm, method=method, den=np.asarray(den, float), num=np.asarray(num_out, float),
-                delay_s=delay, h=h, lam=float(lam_used), P=P, sse=float(sse), fit=fit, r2=r2, aic=aic,
-                yic=yic, F=F, iterations=int(its), converged=bool(conv))
+    out = _result(U, y, h, nm, method, den, num, delay, sse, lam_used, its, conv, P,
+                  1 if delay_mode == "search" else 0, ewin)
+    out["sse_grid"] = np.atleast_1d(np.asarray(sse_grid, float))
+    return out
 
 
 def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=None, lam=None,
@@ -506,6 +587,7 @@ def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=No
             continue
         r = _fit_structure(U, y, h, nm, method, mode, delays, lam, max_iter)
         if r is not None:
+            r.pop("sse_grid")
             fits.append(Identification(u=u, y=y, criterion=criterion, **r))
     if not fits:
         raise NoInformationError("no structure gave a stable model of the record")

@@ -1,7 +1,10 @@
 """One-shot structure and delay search (Section 4.4.1; Fortran ``parest``, ``tmodel1``-``tmodel6``).
 
-:func:`identify_step` fits the six model structures over a delay grid to a step-response
-record and selects one.  Record convention (as the listing takes it): ``y[0]`` is
+:func:`identify_step` is the step-test front end of :func:`tuken.ident.identify`: it builds
+the step record (input, baseline-removed output, windows) and fits every model with the
+same core as :func:`~tuken.ident.identify` (the PMF fit of any ``(n, m)`` structure, SRIVC,
+the delay grid and refinement, the covariance, the fit measures and the ``.tf`` of the
+result), then selects one model.  Record convention (as the listing takes it): ``y[0]`` is
 sample 1 at t = 0, samples are ``h`` apart, and the step of size ``amplitude`` is sent
 right after sample ``step_index`` (1-based), i.e. at t_step = (step_index - 1) h.
 A candidate delay T_d means the model input steps at t_step + T_d.
@@ -14,47 +17,46 @@ Methods
     between 0 and 0.6 s" of the text: T_d = k h;
   * input u(j) = amplitude for j >= step_index + k; output zeroed for
     j <= step_index + k (the listing discards the first response samples of a
-    candidate delay);
-  * Poisson filters (lam = 1) with ZOH on both input and output;
-  * U-D recursive least squares (``rud``), lam = 1, theta(0) = 0, P(0) = 1e10 I
-    (1e3 I in ``tmodel5``), over samples n+2 .. N-30 (3..470);
+    candidate delay), so each delay has its own record;
+  * Poisson filters (lam = 1) with ZOH on both input and output (the listing's filter);
+  * U-D recursive least squares (``rud``, the core's ``"pmf-1991"`` fit), lam = 1,
+    theta(0) = 0, P(0) = 1e10 I (1e3 I in ``tmodel5``), over samples n+2 .. N-30 (3..470);
   * a candidate is rejected if any parameter is <= 0;
   * SSE between the zeroed output and the ZOH (``convert*``) simulation over samples
     step_index+k .. N-30 (250+k..470: 221-k samples, not the text's 250); the
     simulation array persists across the delay loop as in the listing;
   * per model the first delay with the smallest SSE; across models the first model
     with the smallest SSE.
-``"pmf"`` (default) - the best PMF estimator we can make from the same record:
+``"pmf"`` (default) - the core's PMF least squares on the same record:
   baseline = mean of the pre-step samples; exact PMF of the delayed step input
   (incomplete gamma functions, any real delay); first-order-hold Poisson filters for
-  the output; batch least squares over all post-step samples; delay grid
-  k = 0..max_delay_steps; SSE of the exact continuous model response over all
+  the output; batch least squares over the samples from the step on; delay grid
+  k = 0..max_delay_steps; SSE of the exact continuous model response over the
   post-step samples (the text's J, 250 samples); then the delay of each model is
-  refined below the grid step by a bounded scalar search of the SSE; candidates must
-  be stable (not positive).
-``"srivc"`` - simplified refined instrumental variables (Young & Jakeman 1980; the
-  CONTSID ``srivc``), started from the ``"pmf"`` result and iterated at each
-  trial delay, the delay refined as for ``"pmf"`` (see :mod:`tuken.ident.srivc`).
+  refined below the grid step (within +-h, to 1e-4 s) by a bounded scalar search of the
+  SSE; candidates must be stable (not positive).
+``"srivc"`` - the core's simplified refined instrumental variables (Young & Jakeman 1980;
+  the CONTSID ``srivc``), started from the ``"pmf"`` result at its grid delay (12
+  iterations, kept when it lowers the SSE), the delay refined within +-h to 5e-4 s
+  (see :mod:`tuken.ident.srivc`).
 
-Information criteria on every candidate: AIC = N ln(SSE/N) + 2 (p + 1) (p parameters
-plus the delay) and the Young information criterion as CONTSID reports it,
-YIC = ln(sigma_e^2 / sigma_y^2) + ln( (1/p) sum_i sigma_e^2 P_ii / theta_i^2 ), with
-sigma_e^2 = SSE/N, sigma_y^2 the variance of the record in the window and P the
-inverse of sum psi psi^T, psi the sensitivity of the model output to theta (the
-output-error information matrix that SRIVC's instrumental matrix estimates).
+Fit measures on every candidate (the core's, over the error window): covariance ``P``
+(SRIVC's sigma^2 (Z^T Z)^-1, else the output-error sigma^2 (Psi^T Psi)^-1, Psi the
+sensitivity of the model output to theta), AIC = N ln(SSE/N) + 2 (p + 1) (p parameters
+plus the delay), the Young information criterion as CONTSID reports it,
+YIC = ln(sigma_e^2 / sigma_y^2) + ln( (1/p) sum_i P_ii / theta_i^2 ) with
+sigma_e^2 = SSE/N and sigma_y^2 the variance of the record in the window, ``fit``, ``r2``
+and the F statistic against "no response" that refuses records without information.
 """
 from __future__ import annotations
 
 import numpy as np
-import scipy.optimize
-import scipy.signal
 
 from ._checks import NoInformationError, finite_array, finite_scalar, positive
 from .candidates import Candidate, StepIdentification
 from .discretize import convert_listing, sampled_step_response
-from .models import MODEL_STRUCTURES, resolve_structure, siso_regression
-from .pmf import pmf_moments, poisson_filter_coefficients, step_moments
-from .rls import UDRLS, batch_least_squares
+from .models import MODEL_STRUCTURES, resolve_structure
+from .pmf import poisson_filter_coefficients
 
 __all__ = ["identify_step", "step_record", "METHODS"]
 
@@ -117,134 +119,68 @@ def _validate(y, amplitude, step_index, h, models, max_delay_steps, method):
     return y, models
 
 
-def _sim_sse(num, den, t, t_on, amplitude, yb, win):
-    yhat = sampled_step_response(num, den, t, t_on, amplitude)
-    r = yb[win] - yhat[win]
-    return float(r @ r), yhat
+def _step_input(N, step_index, amplitude):
+    """The step record's input: ``amplitude`` from sample ``step_index`` (1-based) on, as (N, 1)."""
+    return np.where(np.arange(N) >= step_index - 1, float(amplitude), 0.0)[:, None]
 
 
-def _information_criteria(num, den, t, t_on, amplitude, yb, win, sse):
-    """AIC and YIC (module docstring)."""
-    N = int(np.count_nonzero(win)) if win.dtype == bool else len(win)
-    theta = np.concatenate([den[1:], num])
-    p = theta.size
-    aic = N * np.log(max(sse, 1e-300) / N) + 2 * (p + 1)
-    nd = den.size - 1
-    psi = np.empty((N, p))
-    base = sampled_step_response(num, den, t, t_on, amplitude)[win]
-    for i in range(p):
-        d = 1e-6 * max(abs(theta[i]), 1e-3)
-        th = theta.copy()
-        th[i] += d
-        yi = sampled_step_response(th[nd:], np.concatenate([[1.0], th[:nd]]), t, t_on, amplitude)[win]
-        psi[:, i] = (yi - base) / d
-    try:
-        P = np.linalg.inv(psi.T @ psi)
-        s2 = sse / N
-        vy = float(np.var(yb[win]))
-        yic = np.log(s2 / vy) + np.log(np.mean(s2 * np.diag(P) / theta ** 2))
-    except (np.linalg.LinAlgError, FloatingPointError, ZeroDivisionError):
-        yic = float("nan")
-    return float(aic), float(yic)
+def _candidate(model, r, method, h, n_window):
+    """:class:`Candidate` from the core's result fields ``r``."""
+    return Candidate(model, r["num"], r["den"], float(r["delay_s"]), r["sse"], True, method, float(h), n_window,
+                     r["aic"], r["yic"], r["iterations"], P=r["P"], fit=r["fit"], r2=r["r2"], F=r["F"])
 
 
-# ----------------------------------------------------------------------------- pmf
-def _pmf_fit(model, ymom, t, t_on, amplitude, lam, reg_win):
-    n, m = resolve_structure(model)
-    umom = step_moments(amplitude, t_on, t, lam, order=n)
-    target, Phi = siso_regression(model, ymom[: n + 1], umom, lam)
-    theta = batch_least_squares(Phi[reg_win], target[reg_win])
-    return np.concatenate([[1.0], theta[:n]]), theta[n:]
-
-
-def _pmf_candidate(model, delay, ymom, t, t_step, amplitude, lam, yb, reg_win, err_win):
-    den, num = _pmf_fit(model, ymom, t, t_step + delay, amplitude, lam, reg_win)
-    if not np.all(np.isfinite(den)) or not np.all(np.isfinite(num)) or np.any(np.real(np.roots(den)) >= 0):
-        return den, num, np.inf
-    sse, _ = _sim_sse(num, den, t, t_step + delay, amplitude, yb, err_win)
-    return den, num, sse
-
-
+# ------------------------------------------------------------------- pmf and srivc
 def _identify_pmf(y, amplitude, step_index, h, models, max_delay_steps, lam, refine_delay, use_srivc,
                   progress):
+    """``"pmf"``/``"srivc"``: the core fit of :func:`identify` on the step record, per model, with
+    the step-test rules (regression from the step sample on, SSE after it, refinement +-h)."""
+    from .identify import FitRules, _fit_structure
     N = y.size
     t = h * np.arange(N)
     t_step = (step_index - 1) * h
     baseline = float(np.mean(y[:step_index]))
     yb = y - baseline
-    ymom = pmf_moments(yb, h, lam, order=max(3, max(resolve_structure(m)[0] for m in models)), hold="foh")
-    reg_win = t >= t_step - 1e-12
-    err_win = np.arange(N) >= step_index
+    U = _step_input(N, step_index, amplitude)
+    idx = np.arange(N)
+    method = "srivc" if use_srivc else "pmf"
+    rules = FitRules(rows=idx >= step_index - 1, ewin=idx >= step_index, refine=refine_delay, span_pmf=1.0,
+                     span_srivc=1.0, xatol_pmf=1e-4, xatol_srivc=5e-4, srivc_iter=12, search_iter=12,
+                     srivc_tol=1e-6, srivc_if_better=True, step=(t_step, float(amplitude)))
     grid = h * np.arange(0, max_delay_steps + 1)
     sse_grid = np.full((len(models), grid.size), np.inf)
     cands = []
-    if use_srivc:
-        from .srivc import srivc_step
-
     it = models
     if progress:
         from tqdm.auto import tqdm
-        it = tqdm(models, desc=f"identify_step ({'srivc' if use_srivc else 'pmf'})")
+        it = tqdm(models, desc=f"identify_step ({method})")
+    n_win = int(rules.ewin.sum())
     for mi, model in enumerate(it):
-        fits = {}
-        for di, d in enumerate(grid):
-            den, num, sse = _pmf_candidate(model, d, ymom, t, t_step, amplitude, lam, yb, reg_win, err_win)
-            sse_grid[mi, di] = sse
-            fits[di] = (den, num, sse)
-        di = int(np.argmin(sse_grid[mi]))
-        den, num, sse = fits[di]
-        delay = float(grid[di])
-        iters = 0
-
-        if use_srivc:
-            def srivc_at(dl, start):
-                return srivc_step(yb, amplitude, t_step + dl, model, h, start[0], start[1],
-                                  lam_init=lam, window=reg_win, err_window=err_win, max_iter=12, tol=1e-6)
-
-            start = (den, num)
-            if np.isfinite(sse):
-                res = srivc_at(delay, start)
-                if res.valid and res.sse < sse:
-                    den, num, sse, iters = res.den, res.num, res.sse, res.iterations
-                    start = (den, num)
-            if refine_delay and np.isfinite(sse):
-                def obj(dl):
-                    r = srivc_at(dl, start)
-                    return r.sse if r.valid else 1e300
-                lo, hi = max(0.0, delay - h), min(grid[-1], delay + h)
-                opt = scipy.optimize.minimize_scalar(obj, bounds=(lo, hi), method="bounded",
-                                                     options={"xatol": 5e-4})
-                r = srivc_at(float(opt.x), start)
-                if r.valid and r.sse < sse:
-                    den, num, sse, delay, iters = r.den, r.num, r.sse, float(opt.x), r.iterations
-        elif refine_delay and np.isfinite(sse):
-            def obj(dl):
-                return _pmf_candidate(model, dl, ymom, t, t_step, amplitude, lam, yb, reg_win, err_win)[2]
-            lo, hi = max(0.0, delay - h), min(grid[-1], delay + h)
-            opt = scipy.optimize.minimize_scalar(obj, bounds=(lo, hi), method="bounded",
-                                                 options={"xatol": 1e-4})
-            d2 = float(opt.x)
-            den2, num2, sse2 = _pmf_candidate(model, d2, ymom, t, t_step, amplitude, lam, yb, reg_win, err_win)
-            if sse2 < sse:
-                den, num, sse, delay = den2, num2, sse2, d2
-        valid = bool(np.isfinite(sse))
-        if valid:
-            aic, yic = _information_criteria(num, den, t, t_step + delay, amplitude, yb, err_win, sse)
-        else:
-            aic = yic = float("nan")
-        cands.append(Candidate(model, np.asarray(num, float), np.asarray(den, float), delay, float(sse), valid,
-                               "srivc" if use_srivc else "pmf", float(h), int(err_win.sum()), aic, yic, iters))
+        nm = resolve_structure(model)
+        r = _fit_structure(U, yb, h, nm, method, "search", grid, lam, 12, rules)
+        if r is None:
+            n, m = nm
+            cands.append(Candidate(model, np.full(m + 1, np.nan), np.r_[1.0, np.full(n, np.nan)], 0.0, np.inf,
+                                   False, method, float(h), n_win))
+            continue
+        sse_grid[mi] = r["sse_grid"]
+        cands.append(_candidate(model, r, method, h, n_win))
     return cands, baseline, yb, t, t_step, grid, sse_grid, (step_index, N - 1)
 
 
 # ------------------------------------------------------------------------ pmf-1991
-def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, bank, progress_cb=None):
-    """One Fortran ``tmodelN``: returns (theta, k, err, errs)."""
+def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, lam_moments, progress_cb=None):
+    """One Fortran ``tmodelN``: returns (den, num, k, err, errs, b).
+
+    Per candidate delay k the listing builds its own record (input stepped k samples after
+    the step, output zeroed up to that sample); the fit is the core's PMF fit (U-D RLS over
+    the rows n+2 .. ``last``, P(0) = 1e10 I, 1e3 I in ``tmodel5``)."""
+    from .identify import _pmf_ls
     n, m = MODEL_STRUCTURES[model]
-    p = n + m + 1
     p0 = 1e3 if model == 5 else 1e10
     N = yb.size
     idx = np.arange(N)
+    rows = idx < last
     yest = np.zeros(N)            # persists across the delay loop, as in the listing
     errs = np.full(max_delay_steps, 1e10)
     s0 = step_index - 1           # 0-based index of sample "250"
@@ -252,21 +188,14 @@ def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, bank, pr
     def estimate(k):
         u = np.where(idx >= s0 + k, amplitude, 0.0)
         b = np.where(idx > s0 + k, yb, 0.0)
-        fm = bank.filter(b)[: n + 1]
-        sm = bank.filter(u)[: n + 1]
-        target, Phi = siso_regression(model, fm, sm, 1.0)
-        est = UDRLS(p, p0=p0, lam=1.0)
-        for j in range(n + 1, last):            # listing rows j = n+2 .. last (1-based)
-            row = Phi[j]
-            if target[j] == 0.0 and not row.any():
-                continue                         # exact no-op for lam = 1
-            est.update(row, target[j])
-        return est.theta, u, b
+        den, num = _pmf_ls(lam_moments(b)[: n + 1], [lam_moments(u)[: n + 1]], n, m, 1.0, "rud", rows, p0)
+        return den, num[0], u, b
 
     for k in range(1, max_delay_steps + 1):
-        theta, u, b = estimate(k)
+        den, num, u, b = estimate(k)
         if progress_cb:
             progress_cb()
+        theta = np.r_[den[1:], num]
         if np.any(theta <= 0.0):
             continue
         try:
@@ -287,16 +216,18 @@ def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, bank, pr
     for j in range(max_delay_steps):
         if errs[j] < ermin:
             kbest, ermin = j + 1, errs[j]
-    theta, _, _ = estimate(kbest)
-    return theta, kbest, ermin, errs
+    den, num, _, b = estimate(kbest)
+    return den, num, kbest, ermin, errs, b
 
 
 def _identify_1991(y, amplitude, step_index, h, models, max_delay_steps, progress):
+    from .identify import _result
     N = y.size
     last = N - 30                                  # listing: 470 for N = 500
     yb = y - y[0]
     bank = poisson_filter_coefficients(h, 1.0, 3, "zoh")
     t = h * np.arange(N)
+    U = _step_input(N, step_index, amplitude)
     cands, grid_rows = [], []
     bar = None
     if progress:
@@ -304,20 +235,19 @@ def _identify_1991(y, amplitude, step_index, h, models, max_delay_steps, progres
         bar = tqdm(total=len(models) * max_delay_steps, desc="identify_step (pmf-1991)")
     for model in models:
         n, _ = MODEL_STRUCTURES[model]
-        theta, k, err, errs = _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, bank,
-                                      bar.update if bar else None)
+        den, num, k, err, errs, b = _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, bank.filter,
+                                            bar.update if bar else None)
         valid = err < 1e10
         grid_rows.append(np.where(errs >= 1e10, np.inf, errs))
-        den = np.concatenate([[1.0], theta[:n]])
-        num = theta[n:]
-        sse = float(err) if valid else np.inf
+        n_win = int(last - (step_index - 1 + k))
         if valid:
+            # covariance and fit measures of the core, over the listing's error window
             win = (np.arange(N) >= step_index - 1 + k) & (np.arange(N) < last)
-            aic, yic = _information_criteria(num, den, t, (step_index - 1) * h + k * h, amplitude, yb, win, sse)
+            r = _result(U, yb, h, MODEL_STRUCTURES[model], "pmf-1991", den, num, k * h, float(err), 1.0, 0, True,
+                        n_delay=1, ewin=win)
+            cands.append(_candidate(model, r, "pmf-1991", h, n_win))
         else:
-            aic = yic = float("nan")
-        cands.append(Candidate(model, num, den, k * h, sse, bool(valid), "pmf-1991", float(h),
-                               int(last - (step_index - 1 + k)), aic, yic))
+            cands.append(Candidate(model, num, den, k * h, np.inf, False, "pmf-1991", float(h), n_win))
     if bar:
         bar.close()
     grid = h * np.arange(1, max_delay_steps + 1)
@@ -397,39 +327,24 @@ def identify_step(y, amplitude, step_index: int = 250, h: float = 0.02, models=(
     return res
 
 
-#: F statistic below which a record is said to carry no information (see _require_information)
-MIN_F = 10.0
-
-
 def _require_information(res, best):
     """Refuse a record the best model does not explain (pure noise, flat record).
 
-    F = ((S0 - SSE)/p) / (SSE/(N - p)) compares the best candidate's SSE with S0, the sum of
-    squares of the baseline-removed record over the same window (the "no response" model);
-    p counts its parameters and delay.  Below :data:`MIN_F` = 10 the fit is not significant
-    (pure noise gives F of about 1-4 even after the search over structures and delays; a
-    step response at SNR 0 dB over 200 samples gives F > 30), and
-    :class:`~tuken.ident.NoInformationError` is raised instead of returning a "best" model.
+    The core's F statistic of the best candidate (:func:`tuken.ident.identify`'s rule:
+    F = ((S0 - SSE)/p) / (SSE/(N - p)) over the error window, S0 the sum of squares of the
+    baseline-removed record, p its parameters and delay) must reach
+    :data:`~tuken.ident.identify.MIN_F` = 10: pure noise gives F of about 1-4 even after
+    the search over structures and delays; a step response at SNR 0 dB over 200 samples
+    gives F > 30.  Otherwise :class:`~tuken.ident.NoInformationError` is raised instead of
+    returning a "best" model.
     """
+    from .identify import MIN_F
     if best is None:
         if not any(c.valid for c in res.candidates):
             return
         raise NoInformationError("no candidate model could be selected from the record")
-    win = np.arange(res.record.size)
-    lo, hi = res.window
-    w = (win >= lo) & (win <= hi)
-    s0 = float(np.sum(res.record[w] ** 2))
-    p = best.theta.size + 1
-    N = int(w.sum())
-    sse = best.sse
-    if s0 <= 0 or not np.isfinite(sse):
-        F = 0.0
-    elif sse <= 1e-20 * s0:
-        F = np.inf
-    else:
-        F = ((s0 - sse) / p) / (sse / max(N - p, 1))
-    if not F >= MIN_F:
+    if not best.F >= MIN_F:
+        explained = max(0.0, best.r2) * 100 if np.isfinite(best.r2) else 0.0
         raise NoInformationError(
             f"y shows no response to the step: the best model (model {best.model}) explains "
-            f"{max(0.0, 1 - sse / s0) * 100 if s0 > 0 else 0.0:.1f} % of the record (F = {F:.3g} < {MIN_F:g}); "
-            "no model identified")
+            f"{explained:.1f} % of the record (F = {best.F:.3g} < {MIN_F:g}); no model identified")

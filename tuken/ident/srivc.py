@@ -42,8 +42,46 @@ class ThetaView:
 
     @property
     def se(self) -> np.ndarray:
-        """Standard errors sqrt(diag P) of :attr:`theta`."""
+        """Standard errors sqrt(diag P) of :attr:`theta` (NaN where no covariance was computed)."""
+        if self.P is None:
+            return np.full(self.theta.size, np.nan)
         return np.sqrt(np.abs(np.diag(self.P)))
+
+
+class ModelView(ThetaView):
+    """``tf``, ``tf_pade`` and ``discretize`` of a continuous model ``num(s)/den(s) e^{-delay_s s}``
+    with attributes ``num`` (MISO: one row per input), ``den``, ``delay_s`` and ``h`` (shared by
+    :class:`~tuken.ident.Identification` and :class:`~tuken.ident.Candidate`)."""
+
+    @property
+    def tf(self):
+        """Delay-free continuous model as ``control.TransferFunction`` (MISO: 1 x r); the
+        delay is kept as its attribute ``delay_s`` (python-control has no delay type; use
+        :meth:`tf_pade` for a rational approximation; ``pole_placement(model.tf, h=...)``
+        sees the delay)."""
+        import control
+        if np.ndim(self.num) == 1:
+            g = control.tf(self.num, self.den)
+        else:
+            g = control.tf([[list(r) for r in self.num]], [[list(self.den)] * len(self.num)])
+        g.delay_s = self.delay_s if np.ndim(self.delay_s) else float(self.delay_s)
+        return g
+
+    def tf_pade(self, order: int = 3):
+        """SISO model with the delay replaced by its Pade approximation of ``order``."""
+        import control
+        if np.ndim(self.num) != 1:
+            raise ValueError("tf_pade is for single-input models")
+        g = control.tf(self.num, self.den)
+        if self.delay_s == 0:
+            return g
+        return g * control.tf(*control.pade(float(self.delay_s), order))
+
+    def discretize(self, h: float | None = None, method: str = "zoh"):
+        """Sampled SISO model (:class:`~tuken.ident.DiscreteModel`: ``.tf`` with dt = h,
+        ``.delay_s``, ``.delay_steps``); default h: the identification sampling period."""
+        from .discretize import discretize
+        return discretize(self.num, self.den, self.h if h is None else h, float(self.delay_s), method)
 
 
 @dataclass(frozen=True)
