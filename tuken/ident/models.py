@@ -53,6 +53,21 @@ MAX_ORDER = 10
 def resolve_structure(model) -> tuple[int, int]:
     """``(n, m)`` of a preset number 1-6 or of an ``(n, m)`` tuple (1 <= n <= 10, 0 <= m < n).
 
+    Parameters
+    ----------
+    model : int or (int, int)
+        Preset 1-6 (Section 4.4.1, Fig 4.8) or ``(n, m)``: denominator order n, numerator order m.
+
+    Returns
+    -------
+    (int, int)
+        ``(n, m)``.
+
+    Raises
+    ------
+    ValueError
+        Not a preset and not a valid ``(n, m)``.
+
     Examples
     --------
     >>> resolve_structure(3), resolve_structure((4, 1))
@@ -74,7 +89,23 @@ def resolve_structure(model) -> tuple[int, int]:
 
 
 def structure_name(model) -> str:
-    """Readable name: the preset's (``"2nd order, 1 zero"``) or ``"(n, m)"``."""
+    """Readable name: the preset's (``"2nd order, 1 zero"``) or ``"(n, m)"``.
+
+    Parameters
+    ----------
+    model : int or (int, int)
+        Preset 1-6 or ``(n, m)``.
+
+    Returns
+    -------
+    str
+        The name shown in tables.
+
+    Examples
+    --------
+    >>> structure_name(2), structure_name((4, 1))
+    ('2nd order', 'order 4, 1 zero(s)')
+    """
     n, m = resolve_structure(model)
     k = structure_of(n, m)
     return PRESETS[k] if isinstance(k, int) else f"order {n}, {m} zero(s)"
@@ -83,6 +114,21 @@ def structure_name(model) -> str:
 def structure_of(n: int, m: int):
     """Preset number (1-6) of denominator order n and numerator order m, or the tuple
     ``(n, m)`` itself when no preset has it (ValueError if ``(n, m)`` is not a structure).
+
+    Parameters
+    ----------
+    n, m : int
+        Denominator and numerator orders (1 <= n <= 10, 0 <= m < n).
+
+    Returns
+    -------
+    int or (int, int)
+        The preset number, else ``(n, m)``.
+
+    Raises
+    ------
+    ValueError
+        ``(n, m)`` is not a structure.
 
     Examples
     --------
@@ -96,7 +142,23 @@ def structure_of(n: int, m: int):
 
 
 def n_params(model) -> int:
-    """Number of parameters n + m + 1 of a preset or ``(n, m)`` structure."""
+    """Number of parameters n + m + 1 of a preset or ``(n, m)`` structure.
+
+    Parameters
+    ----------
+    model : int or (int, int)
+        Preset 1-6 or ``(n, m)``.
+
+    Returns
+    -------
+    int
+        n + m + 1 (the length of ``theta = [a1..an, b..]``).
+
+    Examples
+    --------
+    >>> n_params(6), n_params((4, 1))
+    (6, 6)
+    """
     n, m = resolve_structure(model)
     return n + m + 1
 
@@ -107,6 +169,34 @@ def siso_regression(model, ymom, umom, lam: float = 1.0):
     ``ymom``, ``umom``: output and input moments, shape (K, N) with K >= n+1 rows
     (moment index first).  Returns ``(target, Phi)`` with ``target`` (N,) and ``Phi``
     (N, n+m+1) such that ``target = Phi @ theta``.
+
+    Parameters
+    ----------
+    model : int or (int, int)
+        Preset 1-6 or ``(n, m)``.
+    ymom, umom : array_like, shape (K, N)
+        Poisson moments of output and input (K >= n + 1 rows, moment index first), e.g. from
+        :func:`~tuken.ident.pmf_moments`.
+    lam : float
+        Poisson filter pole [rad/s] the moments were computed with.
+
+    Returns
+    -------
+    target : ndarray, shape (N,)
+        M_n[y^(n)] (Table 4.1).
+    Phi : ndarray, shape (N, n + m + 1)
+        Regressors ``[-M_n[y^(n-1)] .. -M_n[y], M_n[u^(m)] .. M_n[u]]``, so that
+        ``target = Phi @ [a1..an, b1..b_(m+1)]``.
+
+    Examples
+    --------
+    >>> from tuken.ident import pmf_moments, simulate
+    >>> h = 0.01
+    >>> u = np.sign(np.sin(np.arange(2000) * h))
+    >>> y = simulate([2.0], [1.0, 3.0, 2.0], h, u)
+    >>> target, Phi = siso_regression(2, pmf_moments(y, h, 1.0, 2, "foh"), pmf_moments(u, h, 1.0, 2), 1.0)
+    >>> Phi.shape, bool(np.allclose(np.linalg.lstsq(Phi, target, rcond=None)[0], [3, 2, 2], rtol=1e-3))
+    ((2000, 3), True)
     """
     n, m = resolve_structure(model)
     ymom = np.asarray(ymom, dtype=float)
@@ -119,7 +209,29 @@ def siso_regression(model, ymom, umom, lam: float = 1.0):
 
 
 def miso_regression(ymom, umom, smom, lam: float = 1.0):
-    """Eq A.28: ``target = M2[T'']``, ``Phi = [-M2[T'], -M2[T], M2[u], M2[S_ref]]``."""
+    """Eq A.28: ``target = M2[T'']``, ``Phi = [-M2[T'], -M2[T], M2[u], M2[S_ref]]``.
+
+    Parameters
+    ----------
+    ymom, umom, smom : array_like, shape (>= 3, N)
+        Poisson moments of the load torque T, the throttle u and the speed reference S_ref.
+    lam : float
+        Poisson filter pole [rad/s].
+
+    Returns
+    -------
+    target : ndarray, shape (N,)
+    Phi : ndarray, shape (N, 4)
+        ``target = Phi @ [a1, a2, b_u, b_s]`` (Eq A.28).
+
+    Examples
+    --------
+    >>> from tuken.ident import pmf_moments
+    >>> m = pmf_moments(np.ones(100), 0.02, 1.0, 2)
+    >>> target, Phi = miso_regression(m, m, m)
+    >>> target.shape, Phi.shape
+    ((100,), (100, 4))
+    """
     ymom = np.asarray(ymom, dtype=float)
     target = derivative_moment(ymom, 2, 2, lam)
     Phi = np.column_stack([

@@ -130,6 +130,27 @@ class PoissonFilterBank:
     ``num[k][0] == 0`` and ``num[k][1:]`` are the listing's ``bf1`` / ``bs1, bs2``
     / ``bt1..bt3`` / ``bfo1..bfo4``; ``den[k][1:]`` are ``af1`` / ``as1, as2`` /
     ``at1..at3`` / ``afo1..afo4``.
+
+    Attributes
+    ----------
+    h : float
+        Sampling period [s].
+    lam : float
+        Filter pole [rad/s].
+    order : int
+        Highest moment index k.
+    hold : str
+        ``"zoh"`` or ``"foh"``.
+    num, den : tuple of arrays
+        Filter coefficients, one pair per moment (above).
+
+    Examples
+    --------
+    >>> bank = poisson_filter_coefficients(0.02, 1.0, 1)
+    >>> round(float(bank.num[0][1]), 10), round(float(bank.den[0][1]), 12)   # listing's bf1, af1
+    (0.0198013267, -0.980198673307)
+    >>> bank.filter(np.ones(3)).shape
+    (2, 3)
     """
 
     h: float
@@ -192,6 +213,22 @@ def poisson_filter_coefficients(h: float = 0.02, lam: float = 1.0, order: int = 
     state-space form.  With h = 0.02 and lam = 1 the ZOH set equals the constants
     typed into the listing (``bf1 = 0.0198013267``, ``af1 = -0.980198673306755``, ...)
     to better than 1e-9 relative.
+
+    Returns
+    -------
+    PoissonFilterBank
+        The discretised filters (``.num``, ``.den``, ``.filter(x)``).
+
+    Raises
+    ------
+    ValueError
+        ``h`` or ``lam`` not positive (lam = 0 allowed), ``order`` < 0, unknown ``hold``.
+
+    Examples
+    --------
+    >>> bank = poisson_filter_coefficients(0.02, 1.0, 3, "zoh")
+    >>> len(bank.num), float(np.round(bank.num[0][1], 10))
+    (4, 0.0198013267)
     """
     _check_common(h, lam, order, hold)
     order = int(order)
@@ -211,6 +248,29 @@ def pmf_moments(x, h: float = 0.02, lam: float = 1.0, order: int = 3, hold: str 
     the first sample).  Row k, ZOH, equals the listing recursion, e.g. for k = 0
     ``f0(j) = bf1*b(j-1) - af1*f0(j-1)``.
 
+    Parameters
+    ----------
+    x : array_like, shape (N,)
+        Samples x_0..x_{N-1} at t_j = j h (finite).
+    h : float
+        Sampling period [s].
+    lam : float
+        Poisson filter pole [rad/s] (Eq 4.7).
+    order : int
+        Highest moment index.
+    hold : {"zoh", "foh"}
+        Inter-sample assumption (see :func:`poisson_filter_coefficients`).
+
+    Returns
+    -------
+    ndarray, shape (order + 1, N)
+        Row k: the moment f_k(t_j).
+
+    Raises
+    ------
+    ValueError
+        Non-finite or non-1-D ``x``, bad ``h``, ``lam``, ``order`` or ``hold``.
+
     Examples
     --------
     >>> m = pmf_moments(np.ones(2001), h=0.01, lam=2.0, order=1)   # unit step
@@ -223,7 +283,26 @@ def pmf_moments(x, h: float = 0.02, lam: float = 1.0, order: int = 3, hold: str 
 
 def pmf_moments_loop(x, h: float = 0.02, lam: float = 1.0, order: int = 3, hold: str = "zoh") -> np.ndarray:
     """The same as :func:`pmf_moments`, computed sample by sample with
-    :class:`PoissonFilterChain` (the streaming path; used by the benchmark)."""
+    :class:`PoissonFilterChain` (the streaming path; used by the benchmark).
+
+    Parameters
+    ----------
+    x : array_like, shape (N,)
+        Samples at t_j = j h.
+    h, lam, order, hold
+        As for :func:`pmf_moments`.
+
+    Returns
+    -------
+    ndarray, shape (order + 1, N)
+        The moments, equal to :func:`pmf_moments` to round-off.
+
+    Examples
+    --------
+    >>> x = np.sin(0.1 * np.arange(50))
+    >>> bool(np.allclose(pmf_moments_loop(x, lam=2.0), pmf_moments(x, lam=2.0), atol=1e-12))
+    True
+    """
     chain = PoissonFilterChain(h, lam, order, hold)
     x = np.asarray(x, dtype=float)
     out = np.empty((order + 1, x.size))
@@ -241,6 +320,25 @@ class PoissonFilterChain:
     exactly like the listing's recursions; with ``hold="foh"`` they also use x_j.
     The state is the vector of stage outputs (a Jordan chain), propagated with the
     exact matrix exponential, so the result equals :func:`pmf_moments`.
+
+    Parameters
+    ----------
+    h : float
+        Sampling period [s].
+    lam : float
+        Filter pole [rad/s].
+    order : int
+        Highest moment index.
+    hold : {"zoh", "foh"}
+        Inter-sample assumption.
+
+    Examples
+    --------
+    >>> chain = PoissonFilterChain(0.01, lam=2.0, order=1)
+    >>> for _ in range(2001):
+    ...     f = chain.update(1.0)                 # unit step
+    >>> np.round(f, 4)                             # 1/lam and 1/lam^2 after 20 s
+    array([0.5 , 0.25])
     """
 
     def __init__(self, h: float = 0.02, lam: float = 1.0, order: int = 3, hold: str = "zoh"):
@@ -273,6 +371,27 @@ def derivative_moment(moments, i: int, k: int, lam: float = 1.0) -> np.ndarray:
     M_k[f^(i)] = sum_{j=0}^{i} C(i, j) (-lam)^j f_(k-i+j), for 0 <= i <= k.
     ``moments`` has the moment index on its first axis.
 
+    Parameters
+    ----------
+    moments : array_like, shape (>= k + 1, ...)
+        f_0..f_k of the signal f (moment index first).
+    i : int
+        Derivative order, 0 <= i <= k.
+    k : int
+        Moment index.
+    lam : float
+        Poisson filter pole [rad/s] the moments were computed with.
+
+    Returns
+    -------
+    ndarray
+        M_k[f^(i)], the shape of one moment row.
+
+    Raises
+    ------
+    ValueError
+        ``i`` outside 0..k, or fewer than k + 1 moments.
+
     Examples
     --------
     >>> t = 0.01 * np.arange(3001)
@@ -298,6 +417,24 @@ def step_moments(amplitude: float, t_on: float, t, lam: float = 1.0, order: int 
     lower incomplete gamma function); for lam = 0, amplitude (t - t_on)^(k+1)/(k+1)!.
     Valid for any real ``t_on``, so a delay between samples needs no approximation.
     Shape ``(order+1, len(t))``.
+
+    Parameters
+    ----------
+    amplitude : float
+        Step size.
+    t_on : float
+        Step time [s] (any real value, a delay included).
+    t : array_like
+        Evaluation times [s].
+    lam : float
+        Poisson filter pole [rad/s] (>= 0).
+    order : int
+        Highest moment index.
+
+    Returns
+    -------
+    ndarray, shape (order + 1, len(t))
+        Row k: M_k of the step at the times ``t``.
 
     Examples
     --------

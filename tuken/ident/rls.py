@@ -216,7 +216,23 @@ class UDRLS:
 
 
 def ud_pack(U) -> np.ndarray:
-    """Column-wise packing of the strict upper triangle used by ``rud``."""
+    """Column-wise packing of the strict upper triangle used by ``rud``.
+
+    Parameters
+    ----------
+    U : array_like, shape (n, n)
+        Unit upper-triangular factor of P = U D U^T.
+
+    Returns
+    -------
+    ndarray, shape (n (n - 1) / 2,)
+        U[0,1], U[0,2], U[1,2], U[0,3], ... (the listing's ``ofdiag``).
+
+    Examples
+    --------
+    >>> ud_pack([[1.0, 2.0, 3.0], [0.0, 1.0, 4.0], [0.0, 0.0, 1.0]])
+    array([2., 3., 4.])
+    """
     U = np.asarray(U)
     n = U.shape[0]
     return np.array([U[i, j] for j in range(1, n) for i in range(j)])
@@ -227,6 +243,27 @@ class CovarianceRLS:
 
     ``form="eq5.32"`` (default): P+ = [P - P phi phi^T P/(lam + phi^T P phi)]/lam,
     theta+ = theta + P+ phi e.  ``form="rud"``: the listing's variant (module doc).
+
+    Parameters
+    ----------
+    n : int
+        Number of parameters.
+    p0 : float
+        Initial covariance P(0) = p0 I.
+    lam : float
+        Forgetting factor in (0, 1] (per update overridable).
+    theta0 : array_like, optional
+        Initial estimate (default zeros).
+    form : {"eq5.32", "rud"}
+        Update form (above).
+
+    Examples
+    --------
+    >>> est = CovarianceRLS(2)
+    >>> for x in range(1, 6):
+    ...     e = est.update([x, 1.0], 2.0 * x + 1.0)
+    >>> np.round(est.theta, 6)
+    array([2., 1.])
     """
 
     def __init__(self, n: int, p0: float = 1e10, lam: float = 1.0, theta0=None, form: str = "eq5.32"):
@@ -260,6 +297,27 @@ def batch_least_squares(Phi, y, p0: float | None = None, weights=None) -> np.nda
     ``p0=None``: the ordinary solution (``numpy.linalg.lstsq`` on column-scaled data).
     ``p0`` given: the solution a recursion started at theta = 0, P = p0 I reaches with
     lam = 1, i.e. ``(I/p0 + Phi^T W Phi)^-1 Phi^T W y``.
+
+    Parameters
+    ----------
+    Phi : array_like, shape (N, p)
+        Regressors, one row per sample.
+    y : array_like, shape (N,)
+        Targets.
+    p0 : float, optional
+        Initial covariance of the equivalent recursion (None: ordinary least squares).
+    weights : array_like, shape (N,), optional
+        Non-negative sample weights W.
+
+    Returns
+    -------
+    ndarray, shape (p,)
+        theta.
+
+    Raises
+    ------
+    ValueError
+        Non-finite data, shapes that do not match, p0 not positive.
 
     Examples
     --------
@@ -298,6 +356,32 @@ def ydstie_forgetting(error: float, w: float, sigma: float = 0.5, lam_min: float
     (0, 1]; it is 1 when error = 0.  Fortran ``forget`` clamps it from below at
     ``lammin = 0.95`` (not in the text); pass ``lam_min=None`` for the bare equation.
     ``sigma`` is the tuning constant sigma_o (0.5 in the experiments).
+
+    Parameters
+    ----------
+    error : float
+        A-priori prediction error e(k).
+    w : float
+        phi^T P phi (>= 0).
+    sigma : float
+        Tuning constant sigma_o (> 0).
+    lam_min : float or None
+        Lower clamp of the listing (None: none).
+
+    Returns
+    -------
+    float
+        The forgetting factor lam(k).
+
+    Raises
+    ------
+    ValueError
+        ``sigma`` not positive or ``w`` negative.
+
+    Examples
+    --------
+    >>> ydstie_forgetting(0.0, 0.1), round(ydstie_forgetting(0.5, 0.1, lam_min=None), 4)
+    (1.0, 0.5742)
     """
     if not (np.isfinite(sigma) and sigma > 0):
         raise ValueError(f"sigma must be positive, got {sigma!r}")
@@ -318,6 +402,33 @@ def forget_listing(phi, theta, diag, ofdiag, sigma: float = 0.5, lam_min: float 
     U *column-wise*.  For n <= 2 both coincide; for n = 3, 4 the listing's w is not
     phi^T P phi (finding F-forget).  Use :func:`ydstie_forgetting` with
     ``UDRLS.quadratic_form`` for the equation.
+
+    Parameters
+    ----------
+    phi : array_like, shape (n,)
+        Regressor.
+    theta : array_like, shape (n,)
+        Current estimate.
+    diag, ofdiag : array_like
+        The U-D factors as ``rud`` stores them (:meth:`UDRLS.packed`).
+    sigma, lam_min : float
+        As :func:`ydstie_forgetting`.
+    y : float
+        The measurement (the error is y - phi^T theta).
+
+    Returns
+    -------
+    lam : float
+        The clamped forgetting factor.
+    w_listing : float
+        The listing's quadratic form.
+
+    Examples
+    --------
+    >>> est = UDRLS(2, p0=1.0)
+    >>> lam, w = forget_listing([1.0, 0.5], est.theta, *est.packed(), y=0.2)
+    >>> round(float(lam), 4), bool(w == est.quadratic_form([1.0, 0.5]))   # n = 2: w = phi^T P phi
+    (0.9651, True)
     """
     phi = np.asarray(phi, dtype=float)
     n = phi.size
@@ -339,7 +450,25 @@ def forget_listing(phi, theta, diag, ofdiag, sigma: float = 0.5, lam_min: float 
 class ELSResult:
     """Recursive extended least squares result: ``theta = [-a1.., b1.., c1..]`` (Eq 4.21),
     ``history`` (N, p), ``residuals``; ``a``, ``b``, ``c`` in the sign convention of
-    A(z) = z^na + a1 z^(na-1) + ... (Eq 4.1)."""
+    A(z) = z^na + a1 z^(na-1) + ... (Eq 4.1).
+
+    Attributes
+    ----------
+    theta : ndarray
+        Final estimate ``[-a1.., b1.., c1..]``.
+    history : ndarray, shape (N, p)
+        Estimate after each sample.
+    residuals : ndarray, shape (N,)
+        eps(k) used in the regressor.
+    na, nb, nc : int
+        Orders of A, B and C.
+
+    Examples
+    --------
+    >>> r = ELSResult(np.array([1.5, -0.7, 1.0, 0.5]), np.zeros((1, 4)), np.zeros(1), 2, 1, 1)
+    >>> r.a, r.b, r.c
+    (array([-1.5,  0.7]), array([1.]), array([0.5]))
+    """
 
     theta: np.ndarray
     history: np.ndarray
@@ -370,6 +499,38 @@ def recursive_els(u, y, na: int = 2, nb: int = 2, nc: int = 2, p0: float = 1e4,
     (Eq 4.23, as the text); ``"residual"`` uses the a-posteriori residual
     y(k) - phi^T(k) theta(k) (the usual, better-behaved choice, Ljung).
     The dissertation gives no P(0); ``p0`` is ours (documented in the experiments).
+
+    Parameters
+    ----------
+    u, y : array_like, shape (N,)
+        Input and output samples.
+    na, nb, nc : int
+        Orders of A(z), B(z) and C(z) (Eq 4.1).
+    p0 : float
+        Initial covariance P(0) = p0 I.
+    lam : float
+        Forgetting factor.
+    noise_term : {"prediction", "residual"}
+        How eps(k) is formed (above).
+
+    Returns
+    -------
+    ELSResult
+
+    Raises
+    ------
+    ValueError
+        Unknown ``noise_term``, non-finite data or lengths that differ.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> u = rng.standard_normal(3000)
+    >>> y = np.zeros(3000)
+    >>> for k in range(2, 3000):
+    ...     y[k] = 1.5 * y[k - 1] - 0.7 * y[k - 2] + u[k - 1] + 0.5 * u[k - 2]
+    >>> np.round(recursive_els(u, y, nc=1).theta[:4], 3)
+    array([ 1.5, -0.7,  1. ,  0.5])
     """
     if noise_term not in ("prediction", "residual"):
         raise ValueError(f"noise_term must be 'prediction' or 'residual', got {noise_term!r}")
