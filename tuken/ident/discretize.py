@@ -70,6 +70,14 @@ class DiscreteModel:
     delay_s : the continuous delay in seconds this model represents.
     delay_steps : the integer number of samples factored out (floor(delay_s/h)).
     h : sampling period (s).  method : how it was obtained.
+
+    Examples
+    --------
+    >>> dm = discretize([1.0], [1.0, 1.0], 0.5, delay_s=1.0)
+    >>> dm.delay_steps, dm.tf.dt, np.round(dm.den, 4)
+    (2, 0.5, array([ 1.    , -0.6065]))
+    >>> np.round(dm.simulate(np.ones(4)), 4)          # two samples of delay, then 1 - e^{-t}
+    array([0.    , 0.    , 0.    , 0.3935])
     """
 
     tf: control.TransferFunction
@@ -136,7 +144,35 @@ def _split_delay(delay_s, h):
 
 def zoh(num, den, h: float, delay_s: float = 0.0):
     """Exact ZOH sampling.  Returns ``(numz, denz, delay_steps)`` (descending powers of z,
-    denz monic), the fractional part of the delay folded into numz/denz."""
+    denz monic), the fractional part of the delay folded into numz/denz.
+
+    Parameters
+    ----------
+    num, den : array_like
+        Continuous numerator and denominator, descending powers of s (deg num <= deg den).
+    h : float
+        Sampling period [s].
+    delay_s : float
+        Input delay [s] (>= 0, any real value).
+
+    Returns
+    -------
+    numz, denz : ndarray
+        Pulse transfer function of the model without the integer delay.
+    delay_steps : int
+        floor(delay_s / h), the whole samples of delay (factor z^-delay_steps).
+
+    Raises
+    ------
+    ValueError
+        ``h`` not positive, a negative delay, improper or non-finite coefficients.
+
+    Examples
+    --------
+    >>> numz, denz, d = zoh([1.0], [1.0, 1.0], 0.5)
+    >>> np.round(numz, 4), np.round(denz, 4), d
+    (array([0.3935]), array([ 1.    , -0.6065]), 0)
+    """
     num, den = _tf_arrays(num, den)
     if not (np.isfinite(h) and h > 0):
         raise ValueError(f"sampling period h must be positive, got {h!r}")
@@ -172,7 +208,26 @@ def tustin(num, den, h: float):
     """Bilinear (Tustin) substitution s = (2/h)(z-1)/(z+1).  Returns ``(numz, denz)``
     of equal length (descending powers of z, denz monic).  The listing routines
     ``tustin24`` ... ``tustin55`` are this formula for (deg num, deg den) =
-    (2,4), (3,4), (4,4), (3,5), (4,5), (5,5)."""
+    (2,4), (3,4), (4,4), (3,5), (4,5), (5,5).
+
+    Parameters
+    ----------
+    num, den : array_like
+        Continuous numerator and denominator, descending powers of s.
+    h : float
+        Sampling period [s].
+
+    Returns
+    -------
+    numz, denz : ndarray
+        Same length, descending powers of z, ``denz`` monic.
+
+    Examples
+    --------
+    >>> numz, denz = tustin([1.0], [1.0, 1.0], 0.5)        # 1/(s+1): (z+1)/(5z-3) scaled
+    >>> np.round(numz, 4), np.round(denz, 4)
+    (array([0.2, 0.2]), array([ 1. , -0.6]))
+    """
     num, den = _tf_arrays(num, den)
     if not (np.isfinite(h) and h > 0):
         raise ValueError(f"sampling period h must be positive, got {h!r}")
@@ -198,7 +253,23 @@ def tustin(num, den, h: float):
 
 def listing_roots(b: float, c: float, d: float):
     """Fortran ``roots``: factor s^3 + b s^2 + c s + d = (s + p1)(s^2 + p2 s + p3) with p1
-    real (Cardano; for three real roots p1 is minus the largest, i.e. slowest, root)."""
+    real (Cardano; for three real roots p1 is minus the largest, i.e. slowest, root).
+
+    Parameters
+    ----------
+    b, c, d : float
+        Coefficients of the monic cubic s^3 + b s^2 + c s + d.
+
+    Returns
+    -------
+    (p1, p2, p3) : tuple of float
+        The real root's factor (s + p1) and the quadratic s^2 + p2 s + p3.
+
+    Examples
+    --------
+    >>> np.round(listing_roots(6.0, 11.0, 6.0), 6)      # (s+1)(s+2)(s+3) = (s+1)(s^2+5s+6)
+    array([1., 5., 6.])
+    """
     p = c - b * b / 3.0
     q1 = (2.0 * b ** 3 - 9.0 * b * c + 27.0 * d) / 27.0
     dl = 0.25 * q1 * q1 + p ** 3 / 27.0
@@ -272,6 +343,31 @@ def convert_listing(theta, model: int, h: float = 0.02):
     (the listing's ``bz1.., az1..``).  Raises ValueError for parameters the listing
     cannot handle (non-positive second/third-order constants); at zeta = 1 exactly
     (where the listing divides by zero) the exact ZOH is returned instead.
+
+    Parameters
+    ----------
+    theta : array_like
+        ``[a1..an, b1..]`` of the model (listing order).
+    model : int
+        Structure 1-6 (Section 4.4.1).
+    h : float
+        Sampling period [s].
+
+    Returns
+    -------
+    bz, az : ndarray
+        The listing's ``bz1..`` and ``az1..``.
+
+    Raises
+    ------
+    ValueError
+        Parameters the listing cannot handle (above) or a model outside 1-6.
+
+    Examples
+    --------
+    >>> bz, az = convert_listing([1.0, 1.0], 1, 0.5)         # 1/(s+1) at h = 0.5 s
+    >>> np.round(bz, 4), np.round(az, 4)
+    (array([0.3935]), array([-0.6065]))
     """
     from .models import MODEL_STRUCTURES  # local: models imports this module
 
@@ -317,6 +413,26 @@ def discretize(num, den, h: float = 0.02, delay_s: float = 0.0, method: str = "z
     ``num``, ``den`` in descending powers of s.  See the module docstring for ``method``.
     Returns a :class:`DiscreteModel`.  Design code (``tuken.design``) may import this.
 
+    Parameters
+    ----------
+    num, den : array_like
+        Continuous numerator and denominator, descending powers of s.
+    h : float
+        Sampling period [s].
+    delay_s : float
+        Input delay [s] (>= 0).
+    method : {"zoh", "listing", "tustin"}
+        Sampling method (module docstring).
+
+    Returns
+    -------
+    DiscreteModel
+
+    Raises
+    ------
+    ValueError
+        Unknown ``method``, ``h`` not positive, negative delay, bad coefficients.
+
     Examples
     --------
     >>> dm = discretize([2.0], [1.0, 3.0, 2.0], 0.1, delay_s=0.25)
@@ -356,6 +472,27 @@ def sampled_step_response(num, den, t, step_time: float = 0.0, amplitude: float 
     """Exact response of ``num/den`` to ``amplitude * 1(t - step_time)`` at the uniformly
     spaced times ``t`` (zero initial state).  Any real ``step_time`` (delays between
     samples are exact): uses the ZOH model with the fractional delay.
+
+    Parameters
+    ----------
+    num, den : array_like
+        Continuous model, descending powers of s.
+    t : array_like
+        Uniformly spaced, increasing sample times [s] (at least two).
+    step_time : float
+        Time of the step [s] (a delay may be added to it).
+    amplitude : float
+        Step size.
+
+    Returns
+    -------
+    ndarray, shape (len(t),)
+        The response at ``t``.
+
+    Raises
+    ------
+    ValueError
+        ``t`` not uniformly spaced and increasing.
 
     Examples
     --------
