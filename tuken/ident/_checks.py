@@ -12,7 +12,18 @@ __all__ = ["finite_array", "finite_scalar", "positive", "NoInformationError"]
 
 class NoInformationError(ValueError):
     """The record carries no information about the dynamics (constant input, or an output that
-    the best model explains no better than its mean): no model is returned."""
+    the best model explains no better than its mean): no model is returned.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tuken.ident import identify
+    >>> try:
+    ...     identify(np.ones(100), np.zeros(100), 0.1)
+    ... except NoInformationError as exc:
+    ...     print(str(exc)[:32])
+    u is constant over the record: n
+    """
 
 
 def finite_array(x, name: str, ndim: int | tuple | None = None, min_size: int = 1) -> np.ndarray:

@@ -17,8 +17,8 @@ __all__ = ["Candidate", "StepIdentification"]
 class Candidate(ModelView):
     """One identified model: ``num(s)/den(s) * exp(-delay_s s)``.
 
-    Fields
-    ------
+    Attributes
+    ----------
     model : structure 1-6 (Section 4.4.1).  num, den : continuous coefficients,
         descending powers of s, ``den[0] == 1``.  delay_s : delay (s).
     sse : sum of squared errors between the measured (baseline-removed) record and the
@@ -31,6 +31,15 @@ class Candidate(ModelView):
     P : covariance estimate of :attr:`theta` (SRIVC's, else the output-error one; None if
         rejected); ``se`` its standard errors.  fit, r2, F : fit measures of
         :class:`~tuken.ident.Identification` over the error window.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> c = Candidate(2, np.array([6.0]), np.array([1.0, 3.8, 4.5]), 0.4, 12.5)
+    >>> c.theta, round(c.gain, 4), round(float(c.damping), 4), c.tf.delay_s
+    (array([3.8, 4.5, 6. ]), 1.3333, 0.8957, 0.4)
+    >>> c.discretize(0.02).delay_steps
+    20
     """
 
     model: int
@@ -142,6 +151,36 @@ class StepIdentification:
     ``best``: the selected one (``criterion``); ``sse_grid``: array (models x delays)
     of the SSE on the delay grid (NaN/inf where rejected), with ``delay_grid_s``;
     ``record``: the baseline-removed measured record; ``t``; ``step_time``.
+
+    Attributes
+    ----------
+    candidates : tuple of Candidate
+        The best-delay candidate of each model tried (in model order).
+    best : Candidate or None
+        The selected one (``criterion``).
+    method, criterion : str
+        As given to :func:`~tuken.ident.identify_step`.
+    amplitude, h : float
+        Step size and sampling period [s].
+    step_index : int
+        The step follows this (1-based) sample.
+    record : ndarray
+        The baseline-removed measured record; ``t`` its times [s].
+    step_time : float
+        t_step = (step_index - 1) h [s].
+    delay_grid_s, sse_grid : ndarray
+        The delay grid [s] and the (models x delays) SSE on it (inf where rejected).
+    baseline : float
+        What was subtracted from the record.
+    window : (int, int)
+        First and last sample of the error window.
+
+    Examples
+    --------
+    >>> from tuken.ident import identify_step, step_record
+    >>> res = identify_step(step_record([6.0], [1.0, 3.8, 4.5], 0.4), 100.0, models=(1, 2), refine_delay=False)
+    >>> res.best.model, res.sse_grid.shape, res.select("aic").model
+    (2, (2, 31), 2)
     """
 
     candidates: tuple

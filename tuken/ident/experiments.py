@@ -138,7 +138,36 @@ def _run(nsr_percent, n_samples, seed, tau, noise_definition, els_p0, methods, i
 def table_4_2_experiment(nsr_percent, n_samples: int = 2000, seed: int = 0, *,
                          noise_definition: str = "input_variance", els_p0: float = 1e3,
                          methods=METHODS, input: str = "uniform") -> ExperimentRun:
-    """One run of the Table 4.2 comparison (white measurement noise)."""
+    """One run of the Table 4.2 comparison (white measurement noise).
+
+    Parameters
+    ----------
+    nsr_percent : float
+        Noise-to-signal ratio [%] (``noise_definition``).
+    n_samples : int
+        Record length (50 Hz samples).
+    seed : int
+        Seed of the input and noise generator.
+    noise_definition : {"input_variance", "output_variance", "output_std"}
+        How the NSR is defined (module docstring).
+    els_p0 : float
+        P(0) of the ELS.
+    methods : sequence of str
+        Estimators among ``"pmf-zoh"``, ``"pmf"``, ``"els"``, ``"srivc"``.
+    input : {"uniform", "gaussian"}
+        The input sequence.
+
+    Returns
+    -------
+    ExperimentRun
+        ``estimates[method] = (a1, a2, b1, b2, sse)`` in the table's convention, and ``truth``.
+
+    Examples
+    --------
+    >>> r = table_4_2_experiment(0.0, n_samples=500, methods=("pmf",))
+    >>> np.round(r.estimates["pmf"][:2], 3), np.round(r.truth[:2], 4)
+    (array([ 1.94 , -0.942]), array([ 1.9404, -0.9418]))
+    """
     return _run(nsr_percent, n_samples, seed, None, noise_definition, els_p0, tuple(methods), input)
 
 
@@ -146,7 +175,37 @@ def table_4_3_experiment(nsr_percent, tau: float, n_samples: int = 2000, seed: i
                          noise_definition: str = "input_variance", els_p0: float = 1e3,
                          methods=("pmf-zoh", "pmf", "srivc"), input: str = "uniform") -> ExperimentRun:
     """One run of the Table 4.3 experiment: the noise is white noise through 1/(tau s + 1)
-    (Fig 4.5), scaled to the NSR."""
+    (Fig 4.5), scaled to the NSR.
+
+    Parameters
+    ----------
+    nsr_percent : float
+        Noise-to-signal ratio [%] (``noise_definition``).
+    tau : float
+        Time constant [s] of the noise colouring filter 1/(tau s + 1) (Fig 4.5).
+    n_samples : int
+        Record length (50 Hz samples).
+    seed : int
+        Seed of the input and noise generator.
+    noise_definition : {"input_variance", "output_variance", "output_std"}
+        How the NSR is defined (module docstring).
+    els_p0 : float
+        P(0) of the ELS.
+    methods : sequence of str
+        Estimators among ``"pmf-zoh"``, ``"pmf"``, ``"els"``, ``"srivc"``.
+    input : {"uniform", "gaussian"}
+        The input sequence.
+
+    Returns
+    -------
+    ExperimentRun
+
+    Examples
+    --------
+    >>> r = table_4_3_experiment(10.0, 0.5, n_samples=500, methods=("srivc",))
+    >>> sorted(r.estimates), len(r.estimates["srivc"])
+    (['srivc'], 5)
+    """
     return _run(nsr_percent, n_samples, seed, float(tau), noise_definition, els_p0, tuple(methods), input)
 
 
@@ -190,7 +249,32 @@ class MonteCarloTable:
 def monte_carlo(levels, n_samples: int = 2000, seeds=range(10), *, noise_definition: str = "input_variance",
                 methods=METHODS, els_p0: float = 1e3, progress: bool = False) -> MonteCarloTable:
     """Repeat the experiments over ``seeds``.  ``levels``: iterable of NSR values (white
-    noise, Table 4.2) or of (nsr, tau) pairs (coloured noise, Table 4.3)."""
+    noise, Table 4.2) or of (nsr, tau) pairs (coloured noise, Table 4.3).
+
+    Parameters
+    ----------
+    levels : iterable
+        NSR values [%] (white noise, Table 4.2) or ``(nsr, tau)`` pairs (coloured, Table 4.3).
+    n_samples : int
+        Record length.
+    seeds : iterable of int
+        One run per seed and level.
+    noise_definition, methods, els_p0
+        As :func:`table_4_2_experiment`.
+    progress : bool
+        tqdm bar over the runs.
+
+    Returns
+    -------
+    MonteCarloTable
+        ``mean[method]``, ``std[method]``: (levels x 5) arrays of (a1, a2, b1, b2, SSE).
+
+    Examples
+    --------
+    >>> mc = monte_carlo([0.0], n_samples=300, seeds=range(2), methods=("pmf",))
+    >>> mc.mean["pmf"].shape, np.round(mc.mean["pmf"][0, :2], 2)       # truth 1.9404, -0.9418
+    ((1, 5), array([ 1.94, -0.94]))
+    """
     lv = tuple((float(x), None) if np.isscalar(x) else (float(x[0]), None if x[1] is None else float(x[1]))
                for x in levels)
     seeds = tuple(int(s) for s in seeds)

@@ -88,6 +88,16 @@ class Identification(ModelView):
     iterations, converged : of SRIVC (0 and True for the PMF methods).
     candidates : every structure fitted (for ``structure="search"``), the selected one
         included.  criterion : the selection criterion.  u, y : the record.
+
+    Examples
+    --------
+    >>> h = 0.05
+    >>> u = np.sign(np.sin(0.5 * np.arange(400) * h))
+    >>> res = identify(u, simulate([2.0], [1.0, 3.0, 2.0], h, u), h)
+    >>> res.structure, np.round(res.theta, 5), res.fit > 99.9
+    ((2, 0), array([3., 2., 2.]), True)
+    >>> round(float(res.tf.dcgain()), 6)
+    1.0
     """
 
     structure: tuple
@@ -212,6 +222,26 @@ def _sse(num, den, h, U, y, delay, ewin=None):
 def choose_lam(u, y, h: float, structure=(2, 0), delays=(0.0,), n_grid: int = 12) -> float:
     """Poisson filter pole by the rule of the module docstring (grid ``geomspace(2/T, 1/h,
     n_grid)``, the lam whose PMF least-squares model simulates the record best).
+
+    Parameters
+    ----------
+    u : array_like, shape (N,) or (N, r)
+        Input samples (ZOH).
+    y : array_like, shape (N,)
+        Output samples, system at rest at the start.
+    h : float
+        Sampling period [s].
+    structure : (n, m) or preset
+        Structure of the PMF fit used to judge each lam.
+    delays : sequence of float
+        Input delays [s] tried at each lam (multiples of h).
+    n_grid : int
+        Number of lam values of the grid.
+
+    Returns
+    -------
+    float
+        The chosen pole lam [rad/s].
 
     Examples
     --------

@@ -36,20 +36,53 @@ EQ_4_35_THETA = (3.76, 4.34, 5.55, 4.15)
 
 
 class MISOEstimator:
-    """Sample-by-sample PMF + U-D RLS + Ydstie forgetting for the MISO model.
-
-    Parameters: ``h`` sampling period (0.02 s), ``lam_pmf`` Poisson pole (1.0),
-    ``p0`` initial covariance (1e6, ENGINE), ``theta0`` (zeros, ENGINE), ``sigma`` (0.5),
-    ``lam_min`` (0.95), ``forgetting`` (``"ydstie"`` or a constant in (0, 1]),
-    ``listing_forget``, ``min_excitation`` (module doc), ``output_hold`` (``"zoh"`` as the
-    listing, or ``"foh"``, which removes the ~h/2 lag bias of the torque moments).
+    """Sample-by-sample PMF + U-D RLS + Ydstie forgetting for the MISO model (Eq A.28).
 
     ``update(torque, throttle, speed_ref)`` takes the baseline-removed torque and the
-    (delayed) throttle and speed-reference deviations and returns theta.
-    Attributes: ``theta``, ``P``, ``lam`` (last forgetting factor), ``n_updates``,
-    ``n_rejected`` (samples with a NaN/infinite value: the filters are fed the last finite
-    values instead and the estimator is not updated, so one bad sample never makes ``theta``
-    NaN).
+    (delayed) throttle and speed-reference deviations and returns theta = [a1, a2, b_u, b_s].
+
+    Parameters
+    ----------
+    h : float
+        Sampling period [s] (0.02 s, 50 Hz).
+    lam_pmf : float
+        Poisson filter pole [rad/s] (1.0).
+    p0 : float
+        Initial covariance P(0) = p0 I (1e6, the listing's ENGINE).
+    theta0 : array_like, optional
+        Initial estimate (zeros, ENGINE).
+    sigma : float
+        Ydstie's sigma_o (0.5).
+    lam_min : float
+        Lower clamp of the forgetting factor (0.95).
+    forgetting : "ydstie" or float
+        Variable forgetting (Eqs 5.33-5.35) or a constant in (0, 1].
+    listing_forget : bool
+        Use the listing's ``forget`` quadratic form (:func:`~tuken.ident.forget_listing`).
+    min_excitation : float, optional
+        Module docstring.
+    output_hold : {"zoh", "foh"}
+        Hold of the torque moments: ``"zoh"`` as the listing, ``"foh"`` removes the ~h/2
+        lag bias.
+
+    Attributes
+    ----------
+    theta, P : ndarray
+        Estimate and covariance.
+    lam : float
+        Last forgetting factor.
+    n_updates, n_rejected : int
+        Updates made; samples with a NaN/infinite value (the filters are fed the last
+        finite values instead and the estimator is not updated, so one bad sample never
+        makes ``theta`` NaN).
+
+    Examples
+    --------
+    >>> est = MISOEstimator(forgetting=1.0)
+    >>> for k in range(3):
+    ...     theta = est.update(0.0, 1.0, 0.0)
+    >>> theta.shape, est.n_updates
+    ((4,), 3)
     """
 
     def __init__(self, h: float = 0.02, lam_pmf: float = 1.0, p0: float = 1e6, theta0=None,

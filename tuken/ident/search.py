@@ -71,6 +71,31 @@ def step_record(num, den, delay_s: float, amplitude: float = 100.0, n_samples: i
     sample ``step_index`` (t = (step_index-1) h), plus ``offset`` and optional white
     Gaussian noise of standard deviation ``noise_std`` (``seed`` for the generator).
 
+    Parameters
+    ----------
+    num, den : array_like
+        Continuous model, descending powers of s.
+    delay_s : float
+        Delay [s] between the step command and the model input.
+    amplitude : float
+        Step size (the listing's 100 units).
+    n_samples : int
+        Record length (500 = 10 s at 50 Hz).
+    step_index : int
+        The step follows this (1-based) sample.
+    h : float
+        Sampling period [s].
+    noise_std : float
+        Standard deviation of additive white Gaussian noise.
+    seed : int or None
+        Seed of the noise generator.
+    offset : float
+        Operating point added to the record.
+
+    Returns
+    -------
+    ndarray, shape (n_samples,)
+
     Examples
     --------
     >>> y = step_record([6.0], [1.0, 3.8, 4.5], 0.4)       # Table 6.1-like model, delay 0.4 s

@@ -92,7 +92,35 @@ class SRIVCResult(ThetaView):
     input), ``sse`` of the simulated output over the error window, ``valid``,
     ``iterations``, ``converged``, ``P`` (= sigma^2 (Z^T Z)^-1, the estimated covariance of
     ``theta = [a1..an, b..]``), ``change`` (last parameter change in standard errors, see
-    :func:`srivc`)."""
+    :func:`srivc`).
+
+    Attributes
+    ----------
+    den : ndarray
+        Monic denominator, descending powers of s.
+    num : ndarray
+        Numerator (several inputs: 2-D, one row per input).
+    sse : float
+        SSE of the simulated output over the error window (inf if not valid).
+    valid : bool
+        Finite and stable.
+    iterations : int
+        Iterations made.
+    converged : bool
+        The convergence test of :func:`srivc` was met.
+    P : ndarray
+        Covariance estimate of ``theta``.
+    change : float
+        Last parameter change in standard errors.
+
+    Examples
+    --------
+    >>> h = 0.05
+    >>> u = np.sign(np.sin(0.7 * np.arange(400) * h))
+    >>> r = srivc(u, simulate([2.0], [1.0, 3.0, 2.0], h, u), (2, 0), h, [1.0, 1.0, 1.0], [1.0])
+    >>> r.valid, np.round(r.den, 6), r.se.shape
+    (True, array([1., 3., 2.]), (3,))
+    """
 
     den: np.ndarray
     num: np.ndarray
@@ -128,7 +156,31 @@ def _foh_filter(num, den, h, y):
 def simulate(num, den, h: float, u, delay_s=0.0) -> np.ndarray:
     """Exact response of ``num/den e^{-delay_s s}`` (zero initial state) to the ZOH input
     sequence ``u``; several inputs: ``u`` of shape (N, r), ``num`` (r, m+1), ``delay_s``
-    scalar or r values (the responses add up)."""
+    scalar or r values (the responses add up).
+
+    Parameters
+    ----------
+    num : array_like
+        Numerator, descending powers of s (several inputs: (r, m+1)).
+    den : array_like
+        Denominator, descending powers of s.
+    h : float
+        Sampling period [s].
+    u : array_like, shape (N,) or (N, r)
+        Input samples, held constant over each period.
+    delay_s : float or array_like
+        Input delay(s) [s], >= 0, any real value.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Output at the sample instants.
+
+    Examples
+    --------
+    >>> np.round(simulate([1.0], [1.0, 1.0], 0.5, np.ones(4), 0.5), 4)
+    array([0.    , 0.    , 0.3935, 0.6321])
+    """
     u = np.asarray(u, dtype=float)
     if u.ndim == 1:
         return _zoh_response(np.ravel(num), den, h, float(np.ravel([delay_s])[0]), u)
@@ -263,6 +315,29 @@ def srivc_step(yb, amplitude: float, t_on: float, model, h: float, den0, num0, l
                se_tol: float = 1e-3) -> SRIVCResult:
     """SRIVC for a step record: input ``amplitude * 1(t - t_on)`` sampled at t = j h.
     (``lam_init`` is accepted for symmetry with the PMF path and unused.)
+
+    Parameters
+    ----------
+    yb : array_like, shape (N,)
+        Baseline-removed output samples at t = j h.
+    amplitude : float
+        Step size.
+    t_on : float
+        Step time [s], the delay included (any real value >= 0).
+    model : int or (int, int)
+        Preset 1-6 or ``(n, m)``.
+    h : float
+        Sampling period [s].
+    den0, num0 : array_like
+        Initial model.
+    lam_init : float
+        Unused.
+    window, err_window, max_iter, tol, se_tol
+        As :func:`srivc`.
+
+    Returns
+    -------
+    SRIVCResult
 
     Examples
     --------
