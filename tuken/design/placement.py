@@ -77,6 +77,36 @@ def plant_polynomials(plant, h=None):
     attribute ``delay_s`` (as :attr:`tuken.ident.Identification.tf` sets it), if any,
     becoming a fractional-delay ZOH model and ``delay_steps`` whole samples.  The delay
     steps are folded into A as ``A z^d`` by :func:`pole_placement`.
+
+    Parameters
+    ----------
+    plant : control.TransferFunction
+        SISO plant, discrete or continuous (continuous: ``h`` required).
+    h : float, optional
+        Sampling period [s] for a continuous plant or a discrete one with ``dt=True``.
+
+    Returns
+    -------
+    b, a : ndarray
+        Numerator and monic denominator in descending powers of z.
+    h : float
+        Sampling period [s].
+    delay_steps : int
+        Whole samples of delay.
+
+    Raises
+    ------
+    ValueError
+        Not SISO, or ``h`` missing / not positive.
+
+    Examples
+    --------
+    >>> import control
+    >>> g = control.tf([1.0], [1.0, 1.0])
+    >>> g.delay_s = 1.2
+    >>> b, a, h, d = plant_polynomials(g, h=0.5)
+    >>> h, d, np.round(a, 4)
+    (0.5, 2, array([ 1.    , -0.6065,  0.    ]))
     """
     import control
 
@@ -114,6 +144,20 @@ def second_order_poles(h: float, zeta: float = 0.85, wn: float = 6.0) -> np.ndar
     passes them to the no-integrator routines ``control2``, ``control2c``, ``control3``,
     ``control3c`` (the text's Section 5.3.1 instead states ``(z - a)^n`` for every case).
 
+    Parameters
+    ----------
+    h : float
+        Sampling period [s].
+    zeta : float
+        Damping ratio of the continuous poles.
+    wn : float
+        Natural frequency [rad/s].
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        ``[1, p1, p2]``.
+
     Examples
     --------
     >>> np.round(second_order_poles(0.5, 0.7, 1.0), 4)      # Astrom & Wittenmark Example 3.1
@@ -128,7 +172,25 @@ def second_order_poles(h: float, zeta: float = 0.85, wn: float = 6.0) -> np.ndar
 
 @dataclass(frozen=True)
 class DesiredModel:
-    """Desired closed loop ``Bm/Am`` and the factorisation ``B = B+ B-``, ``Bm = B- Bm*``."""
+    """Desired closed loop ``Bm/Am`` and the factorisation ``B = B+ B-``, ``Bm = B- Bm*``.
+
+    Attributes
+    ----------
+    Am, Bm : ndarray
+        Desired closed loop Bm/Am (descending powers of z).
+    Bm_star : ndarray
+        Bm*, with Bm = B- Bm*.
+    Bplus, Bminus : ndarray
+        Cancelled (monic) and kept factors of B.
+    pole : float or None
+        The repeated pole a = exp(-h/tau) (None when ``am`` was given).
+
+    Examples
+    --------
+    >>> m = desired_model([0.081, 0.064], [1, -1.389, 0.502], 0.2, tau=0.25, cancel_zeros=True)
+    >>> np.round(m.Bplus, 4), np.round(m.Bm, 4)
+    (array([1.    , 0.7901]), array([0.3032, 0.    ]))
+    """
     Am: np.ndarray
     Bm: np.ndarray
     Bm_star: np.ndarray
@@ -164,6 +226,28 @@ def desired_model(b, a, h: float, tau: float | None, cancel_zeros=False,
     ``Bm = B- Bm*``, ``Bm* = Am(1)/B-(1) z^(deg B+)`` so that ``Bm(1)/Am(1) = 1``:
     cancelling: ``Bm = Am(1) z^m`` (Eqs 5.16, 5.18 with m = n - 1: ``(1-a)^2 z``,
     ``(1-a)^3 z^2``); non-cancelling: ``Bm = Am(1)/B(1) B(z)`` (Eqs 5.17, 5.19).
+
+    Parameters
+    ----------
+    b, a : array_like
+        Delay-free plant B(z)/A(z), descending powers of z.
+    h : float
+        Sampling period [s].
+    tau : float or None
+        Time constant of the desired model [s] (Eq 5.15); None only with ``am``.
+    cancel_zeros : bool or str
+        Cancel the process zeros (B+ = B/b0) or keep them (Eqs 5.16-5.19).
+    am : array_like, optional
+        Monic desired denominator of degree n, instead of (z - a)^n.
+
+    Returns
+    -------
+    DesiredModel
+
+    Raises
+    ------
+    ValueError
+        Bad polynomials, ``tau`` not positive, ``am`` of the wrong degree.
 
     Examples
     --------
@@ -201,6 +285,26 @@ class SearchStep:
     (0 when R1 is constant); ``peak_u``: max |u| of the simulated output-disturbance
     step (only computed when ``max_control`` was given, else NaN); ``accepted``: the
     step ended the search.
+
+    Attributes
+    ----------
+    a_o : float
+        The observer pole tried.
+    r1_roots : ndarray
+        Roots of R1.
+    max_root : float
+        Their largest modulus.
+    peak_u : float
+        Peak |u| of the disturbance step (NaN unless ``max_control``).
+    accepted : bool
+        This step ended the search.
+
+    Examples
+    --------
+    >>> d = pole_placement([0.081, 0.064], [1, -1.389, 0.502], 0.2, tau=0.25)
+    >>> s = d.search_path[-1]
+    >>> s.accepted, bool(s.max_root < 1.0)
+    (True, True)
     """
     a_o: float
     r1_roots: np.ndarray
@@ -217,6 +321,29 @@ class PolePlacementDesign:
     with ``R = (z-1)^i R1 B+``; ``Ao``, ``a_o``, observer degree ``l``; ``model``: the
     :class:`DesiredModel`; ``search_path``: tuple of :class:`SearchStep` (one step for a
     fixed observer); ``report``: :class:`~tuken.design.report.DesignReport`.
+
+    Attributes
+    ----------
+    b, a, h : ndarray, ndarray, float
+        The plant and the sampling period [s].
+    tau, integrator, cancel_zeros
+        The design options.
+    R, S, T : ndarray
+        The controller R u = T r - S y.
+    R1, Ao, a_o, observer_degree
+        R's free factor, the observer polynomial, its pole and degree.
+    model : DesiredModel
+    search_path : tuple of SearchStep
+    report : DesignReport
+    search_succeeded : bool
+        The observer search found an acceptable a_o.
+    notes : tuple of str
+
+    Examples
+    --------
+    >>> d = pole_placement([0.081, 0.064], [1, -1.389, 0.502], 0.2, tau=0.25)
+    >>> d.report.implementable, bool(np.isclose(np.polyval(d.R, 1.0), 0.0))   # integrator in R
+    (True, True)
     """
     b: np.ndarray
     a: np.ndarray
