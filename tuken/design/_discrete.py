@@ -37,6 +37,22 @@ def zoh(num, den, h: float):
     zeros (so a strictly proper result has ``deg b < deg a``).  Section 5.5.1: "exact
     discretization ... zero-order hold included" (``convert0``-``convert5``).
 
+    Parameters
+    ----------
+    num, den : array_like
+        Continuous model, descending powers of s (proper).
+    h : float
+        Sampling period [s].
+
+    Returns
+    -------
+    b, a : ndarray
+
+    Raises
+    ------
+    ValueError
+        ``h`` not positive, a zero denominator, an improper model.
+
     Examples
     --------
     >>> b, a = zoh([1.0], [1.0, 1.0, 0.0], 0.5)      # 1/(s(s+1)), Astrom & Wittenmark Ex 3.1
@@ -55,6 +71,22 @@ def tustin(num, den, h: float):
 
     Section 5.5.1: used by the listing for models above third order. Returns ``(b, a)``
     with ``a`` monic; ``len(b) == len(a)`` (the bilinear map preserves the degree).
+
+    Parameters
+    ----------
+    num, den : array_like
+        Continuous model, descending powers of s (proper).
+    h : float
+        Sampling period [s].
+
+    Returns
+    -------
+    b, a : ndarray
+
+    Raises
+    ------
+    ValueError
+        As :func:`zoh`.
 
     Examples
     --------

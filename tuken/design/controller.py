@@ -91,6 +91,15 @@ class RSTController:
     max_hold : int or None
         Consecutive non-finite samples held before :meth:`step` raises ValueError
         (default 5; None: hold for ever).
+
+    Examples
+    --------
+    >>> from tuken.design import pole_placement
+    >>> d = pole_placement([0.081, 0.064], [1, -1.389, 0.502], 0.2, tau=0.25)
+    >>> ctl = RSTController(d.R, d.S, d.T)
+    >>> sim = simulate_loop(ctl, d.b, d.a, 0, np.ones(60), h=0.2)
+    >>> round(float(sim.y[-1]), 4)                                   # unit step tracked
+    1.0
     """
 
     def __init__(self, R, S, T, *, smith=None, feedforward=None, u_min=-np.inf,
@@ -324,7 +333,27 @@ class RSTController:
 
 @dataclass(frozen=True)
 class LoopSimulation:
-    """Closed-loop simulation record (arrays of equal length, sample t = 0 ... N-1)."""
+    """Closed-loop simulation record (arrays of equal length, sample t = 0 ... N-1).
+
+    Attributes
+    ----------
+    t : ndarray
+        Times [s] (sample index times ``h``).
+    r, d : ndarray
+        Reference and measured disturbance.
+    y : ndarray
+        Plant output.
+    u, u_unlimited : ndarray
+        Applied and computed (before limits) control.
+
+    Examples
+    --------
+    >>> from tuken.design import pole_placement
+    >>> d = pole_placement([0.081, 0.064], [1, -1.389, 0.502], 0.2, tau=0.25)
+    >>> sim = simulate_loop(RSTController(d.R, d.S, d.T), d.b, d.a, 0, np.ones(30), h=0.2)
+    >>> sim.t[:3], sim.u.shape
+    (array([0. , 0.2, 0.4]), (30,))
+    """
     t: np.ndarray
     r: np.ndarray
     y: np.ndarray
@@ -355,6 +384,42 @@ def simulate_loop(controller: RSTController, b, a, delay: int, r, *, d=None, gd=
     controller's feedforward and, through ``gd=(num, den)``, to the plant);
     ``output_disturbance``: unmeasured additive output sequence. Sample ``t`` uses
     ``y(t)``, which depends on inputs up to ``t-1`` (strictly proper plant).
+
+    Parameters
+    ----------
+    controller : RSTController
+        The controller (its state is advanced).
+    b, a : array_like
+        Delay-free plant B(z)/A(z), descending powers of z.
+    delay : int
+        Plant delay [samples].
+    r : array_like, shape (N,)
+        Reference sequence.
+    d : array_like, shape (N,), optional
+        Measured disturbance (feedforward input; through ``gd`` into the plant).
+    gd : (num, den), optional
+        Disturbance path Gd(z).
+    delay_d : int
+        Delay of the disturbance path [samples].
+    output_disturbance : array_like, shape (N,), optional
+        Unmeasured additive output disturbance.
+    h : float
+        Sampling period [s] (only for the time axis).
+    y0 : float
+        Output offset.
+
+    Returns
+    -------
+    LoopSimulation
+
+    Examples
+    --------
+    >>> from tuken.design import pole_placement
+    >>> d = pole_placement([0.081, 0.064], [1, -1.389, 0.502], 0.2, tau=0.25)
+    >>> sim = simulate_loop(RSTController(d.R, d.S, d.T), d.b, d.a, 0, np.zeros(60), h=0.2,
+    ...                     output_disturbance=np.ones(60))
+    >>> round(float(sim.y[-1]), 4)                                   # integrator rejects the step
+    0.0
     """
     b = as_poly(b, "b")
     a = as_poly(a, "a")

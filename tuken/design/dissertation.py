@@ -84,6 +84,18 @@ def reproduction_designs() -> dict:
 
     Figures 5.3, 6.3 and 6.4 are ``designs['5.23-5.25'].plot()``,
     ``designs['6.3-6.5'].plot()`` and ``designs['6.7-6.9'].plot()``.
+
+    Returns
+    -------
+    dict of str to PolePlacementDesign or FeedforwardDesign
+        ``"5.23-5.25"`` (safe controller), ``"5.31"`` (safe feedforward) and the Chapter 6
+        groups ``"6.3-6.5"`` ... ``"6.18-6.20"``.
+
+    Examples
+    --------
+    >>> d = reproduction_designs()
+    >>> sorted(d)[:3], d["6.3-6.5"].report.implementable
+    (['5.23-5.25', '5.31', '6.12-6.14'], True)
     """
     out = {"5.23-5.25": safe_controller(), "5.31": safe_feedforward()}
     for key in ("6.3-6.5", "6.7-6.9", "6.12-6.14", "6.15-6.17", "6.18-6.20"):
@@ -99,6 +111,17 @@ def reproduce_equations() -> dict:
     ``"6.3"``-``"6.5"``, ``"6.7"``-``"6.9"``, ``"6.12"``-``"6.14"``, ``"6.15"``-``"6.17"``,
     ``"6.18"``-``"6.20"`` (R, S, T of each design); ``"6.12 root"``: the root of R
     outside the unit circle; ``"6.15 a_o"``: the observer zero the search ends at.
+
+    Returns
+    -------
+    dict
+        Coefficient arrays (and the two scalars) keyed by equation number.
+
+    Examples
+    --------
+    >>> eq = reproduce_equations()
+    >>> np.round(eq["5.23"], 4)                                        # R of the safe controller
+    array([ 1.    , -0.8219, -0.1781])
     """
     d = reproduction_designs()
     out = {}
@@ -126,6 +149,34 @@ def rounding_sensitivity(key: str, n_samples: int = 200, seed: int = 0,
 
     Returns ``{"R": (min, max), "S": ..., "T": ..., "a_o": (min, max),
     "max_root": (min, max)}`` (element-wise coefficient ranges) plus ``"nominal"``.
+
+    Parameters
+    ----------
+    key : str
+        Design group (a key of :data:`SETUPS`).
+    n_samples : int
+        Perturbed plants drawn.
+    seed : int
+        Seed of the draws.
+    progress : bool
+        tqdm bar.
+
+    Returns
+    -------
+    dict
+        ``{"R", "S", "T", "a_o", "max_root"}`` ranges and ``"nominal"``.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``key``.
+
+    Examples
+    --------
+    >>> s = rounding_sensitivity("6.3-6.5", n_samples=5)
+    >>> lo, hi = s["a_o"]
+    >>> bool(lo <= s["nominal"]["a_o"] <= hi)
+    True
     """
     from tqdm.auto import tqdm
     if key in ("6.3-6.5", "6.7-6.9"):

@@ -11,7 +11,7 @@ them (these are *inputs*: plant constants and design settings, not results):
   b1=0.0879, b2=0.0684``.
 
 Finding: those discrete constants are *not* the ZOH of Eq 4.35 at h = 0.2 s. The ZOH
-gives ``a1=-1.35114, a2=0.47142, b1=0.08650, b2=0.06728``; the listing's b's are 1.6 %
+gives ``a1=-1.35114, a2=0.47142, b1=0.08651, b2=0.06731``; the listing's b's are 1.6 %
 larger (a numerator of 5.64 instead of 5.55) and its a's correspond to
 ``s^2 + 3.763 s + 4.338``. The printed safe controller (Eqs 5.23-5.25) and the
 denominator of Eq 5.31 follow the listing's constants, so :func:`safe_controller`
@@ -51,6 +51,29 @@ def safe_plant(source: str = "engine"):
 
     ``"engine"``: the constants hard-coded in PROGRAM ENGINE; ``"eq4.35"``: ZOH of Eq 4.35
     at ``ENGINE_H``.
+
+    Parameters
+    ----------
+    source : {"engine", "eq4.35"}
+        The listing's hard-coded discrete plant, or the ZOH of Eq 4.35.
+
+    Returns
+    -------
+    b, a : ndarray
+        B(z) and monic A(z), descending powers of z.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``source``.
+
+    Examples
+    --------
+    >>> b, a = safe_plant()
+    >>> b, a
+    (array([0.0879, 0.0684]), array([ 1.    , -1.3509,  0.4711]))
+    >>> np.round(safe_plant("eq4.35")[0], 5)
+    array([0.08651, 0.06731])
     """
     if source == "engine":
         return np.array(ENGINE_PLANT_Z["b"]), np.array(ENGINE_PLANT_Z["a"])
@@ -65,6 +88,26 @@ def safe_controller(source: str = "engine", tau: float = ENGINE_TAU,
     """The safe controller of Eqs 5.23-5.25 (ENGINE ``control2i`` on the fallback plant).
 
     Non-cancelling, integrator, observer at the desired pole ``a = exp(-h/tau)``.
+
+    Parameters
+    ----------
+    source : {"engine", "eq4.35"}
+        The listing's hard-coded discrete plant, or the ZOH of Eq 4.35.
+
+    tau : float
+        Desired closed-loop time constant [s].
+    h : float
+        Sampling period [s].
+
+    Returns
+    -------
+    PolePlacementDesign
+
+    Examples
+    --------
+    >>> d = safe_controller()
+    >>> np.round(d.R, 4), np.round(d.S, 4), d.report.implementable
+    (array([ 1.    , -0.8219, -0.1781]), array([ 4.2712, -5.5058,  1.8229]), True)
     """
     b, a = safe_plant(source)
     if source == "eq4.35" and h != ENGINE_H:
@@ -80,6 +123,24 @@ def safe_feedforward(source: str = "engine", h: float = ENGINE_H) -> Feedforward
     ``Gd(z)`` is the ZOH of ``4.15/(s^2+3.76s+4.34)``; ``Gp(z)`` is :func:`safe_plant`.
     The common denominator cancels, leaving ``(bd1 z + bd2)/(b1 z + b2)``; the result is
     returned with a monic denominator (``z + b2/b1``), as the listing stores it.
+
+    Parameters
+    ----------
+    source : {"engine", "eq4.35"}
+        The listing's hard-coded discrete plant, or the ZOH of Eq 4.35.
+
+    h : float
+        Sampling period [s].
+
+    Returns
+    -------
+    FeedforwardDesign
+
+    Examples
+    --------
+    >>> ff = safe_feedforward()
+    >>> np.round(ff.num, 4), np.round(ff.den, 4)
+    (array([0.736 , 0.5726]), array([1.    , 0.7782]))
     """
     a1, a2, kp, kd = ENGINE_THETA
     bp, ap = safe_plant(source)
@@ -97,6 +158,24 @@ def parameters_reasonable(theta, low: float = 2.0, high: float = 7.0,
 
     Every parameter within ``[low, high]`` and damping ``a1/(2 sqrt(a2))`` within
     ``zeta_range``; otherwise ENGINE resets theta to Eq 4.35.
+
+    Parameters
+    ----------
+    theta : array_like, shape (4,)
+        ``(a1, a2, bp, bd)`` of the MISO model.
+    low, high : float
+        Range every parameter must lie in.
+    zeta_range : (float, float)
+        Range of the damping a1 / (2 sqrt(a2)).
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> parameters_reasonable(ENGINE_THETA), parameters_reasonable((3.76, 4.34, 5.55, 9.0))
+    (True, False)
     """
     th = np.asarray(theta, float)
     if th.shape != (4,) or not np.all(np.isfinite(th)):
@@ -116,6 +195,28 @@ def engine_design(theta, h: float = ENGINE_H, tau: float = ENGINE_TAU):
     otherwise ``control2i`` (observer at the desired pole) and ``Cd = (bd1 z+bd2)/(b1 z+b2)``.
     Unreasonable ``theta`` (:func:`parameters_reasonable`) is replaced by Eq 4.35 first,
     as ENGINE does. Returns ``(design, feedforward, used_safe)``.
+
+    Parameters
+    ----------
+    theta : array_like, shape (4,)
+        ``(a1, a2, bp, bd)`` estimate.
+    h : float
+        Sampling period [s].
+    tau : float
+        Desired closed-loop time constant [s].
+
+    Returns
+    -------
+    design : PolePlacementDesign
+    feedforward : FeedforwardDesign
+    used_safe : bool
+        The safe controller and feedforward were returned.
+
+    Examples
+    --------
+    >>> des, ff, used_safe = engine_design((3.8, 4.5, 5.0, 4.0))
+    >>> used_safe, des.report.implementable, ff.stable
+    (False, True, True)
     """
     th = np.asarray(theta, float)
     if not parameters_reasonable(th):

@@ -34,6 +34,17 @@ class SmithPredictor:
         Model delay ``k`` in samples (>= 0).
     offset : float
         Operating-point offset added to the model output (``AVE`` in the listing).
+
+    Examples
+    --------
+    >>> sp = SmithPredictor([0.5], [1.0, -0.5], delay=2)
+    >>> out = []
+    >>> for _ in range(5):                  # unit feedback input from t = 0
+    ...     yhat = sp.predict()
+    ...     out.append((round(yhat, 4), round(sp.delayed(), 4)))
+    ...     sp.update(1.0)
+    >>> out                                 # (delay-free model, the same 2 samples late)
+    [(0.0, 0.0), (0.5, 0.0), (0.75, 0.0), (0.875, 0.5), (0.9375, 0.75)]
     """
 
     def __init__(self, b, a, delay: int = 0, offset: float = 0.0):
