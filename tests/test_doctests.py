@@ -13,7 +13,7 @@ MODULES = [
     "tuken.ident.srivc", "tuken.ident.identify", "tuken.ident.discretize", "tuken.ident.search",
     "tuken.ident.candidates", "tuken.ident.miso", "tuken.ident.experiments",
     "tuken.design._discrete", "tuken.design.placement", "tuken.design.feedforward",
-    "tuken.design.report", "tuken.design.smith", "tuken.design.safe", "tuken.design.dissertation",
+    "tuken.design.report", "tuken.design.smith", "tuken.design.controller", "tuken.design.safe", "tuken.design.dissertation",
 ]
 
 

@@ -75,6 +75,29 @@ def zero_test(b, rule: str = "listing") -> tuple[bool, str]:
 
     ``rule="listing"``: the test ``feedcom`` applies (see module docstring);
     ``"unit_circle"``: every zero strictly inside the unit circle.
+
+    Parameters
+    ----------
+    b : array_like
+        Numerator B(z) of the discretised process model, descending powers of z.
+    rule : {"listing", "unit_circle"}
+        The test (above).
+
+    Returns
+    -------
+    ok : bool
+        The zeros may be cancelled.
+    explanation : str
+
+    Raises
+    ------
+    ValueError
+        Unknown ``rule``.
+
+    Examples
+    --------
+    >>> zero_test([0.081, 0.064], "unit_circle")[0], zero_test([0.064, 0.081], "unit_circle")[0]
+    (True, False)
     """
     b = as_poly(b, "b")
     z = roots(b)
@@ -110,6 +133,30 @@ class FeedforwardDesign:
     or ``"tustin"``; ``gp_z``/``gd_z``: the discretised models ``(num, den)``;
     ``zero_test``: explanation of the zero test; ``stable``: all poles of Cd inside the
     unit circle.
+
+    Attributes
+    ----------
+    num, den : ndarray
+        Cd(z), descending powers of z, ``den`` monic.
+    h : float
+        Sampling period [s].
+    delay : int
+        Extra pure delay [samples].
+    kind, method : str
+        Design kind and discretisation (above).
+    gp_z, gd_z : (ndarray, ndarray)
+        The discretised process and disturbance models.
+    zero_test : str
+        Explanation of the zero test.
+    stable : bool
+        All poles of Cd inside the unit circle.
+    notes : tuple of str
+
+    Examples
+    --------
+    >>> ff = feedforward(([5.55], [1.0, 3.76, 4.34]), ([4.15], [1.0, 3.76, 4.34]), 0.2)
+    >>> ff.kind, ff.stable, round(float(np.polyval(ff.num, 1.0) / np.polyval(ff.den, 1.0)), 4)
+    ('cancellation', True, 0.7477)
     """
     num: np.ndarray
     den: np.ndarray

@@ -37,6 +37,22 @@ class StepResponse:
 
     ``t`` [s]; ``y``/``u`` for a unit reference step; ``y_dist``/``u_dist`` for a unit
     step output (load) disturbance added to the measured output.
+
+    Attributes
+    ----------
+    t : ndarray
+        Times [s].
+    y, u : ndarray
+        Output and control for a unit reference step.
+    y_dist, u_dist : ndarray
+        Output and control for a unit output-disturbance step.
+
+    Examples
+    --------
+    >>> from tuken.design import pole_placement
+    >>> st = pole_placement([0.081, 0.064], [1, -1.389, 0.502], 0.2, tau=0.25).report.step
+    >>> round(float(st.y[-1]), 4), round(float(st.y_dist[-1]), 4)
+    (1.0, 0.0)
     """
     t: np.ndarray
     y: np.ndarray
@@ -64,6 +80,22 @@ def closed_loop_step(b, a, R, S, T, n: int = 26):
 
     Returns ``(y, u, y_dist, u_dist)`` of length ``n`` (sample 0 is the step instant).
 
+    Parameters
+    ----------
+    b, a : array_like
+        Plant B(z)/A(z), descending powers of z (delay folded into A).
+    R, S, T : array_like
+        The controller.
+    n : int
+        Number of samples.
+
+    Returns
+    -------
+    y, u : ndarray, shape (n,)
+        Output and control for a unit reference step.
+    y_dist, u_dist : ndarray, shape (n,)
+        The same for a unit output-disturbance step.
+
     Examples
     --------
     >>> from tuken.design import pole_placement
@@ -86,8 +118,8 @@ def closed_loop_step(b, a, R, S, T, n: int = 26):
 class DesignReport:
     """Everything needed to judge an RST design (issue 4, item 4).
 
-    Eager fields
-    ------------
+    Attributes
+    ----------
     R, S, T, a_o, b, a, h : the design and its plant (descending powers, ``h`` in s).
     Bm, Am : the desired model the design should realise.
     implementable : bool -- False when the controller is unstable (a root of R other
@@ -101,11 +133,17 @@ class DesignReport:
         largest coefficient involved; ~1e-15 when ``B T/(A R + B S) = Bm/Am`` holds.
     diophantine_residual, diophantine_cond : from the Sylvester solve.
 
-    Lazy properties
-    ---------------
+    Lazy properties (computed on first use):
     frequency, sensitivity (dict of |S_o|, |T_o|, |S_u| on the grid), Ms, Mt, Mu,
     modulus_margin (= 1/Ms), delay_margin (s), delay_margin_samples, step (StepResponse),
     peak_control (max |u| for a unit reference step).
+
+    Examples
+    --------
+    >>> from tuken.design import pole_placement
+    >>> rep = pole_placement([0.081, 0.064], [1, -1.389, 0.502], 0.2, tau=0.25).report
+    >>> rep.implementable, bool(rep.identity_error < 1e-10), bool(rep.modulus_margin > 0.3)
+    (True, True, True)
     """
     b: np.ndarray
     a: np.ndarray
