@@ -74,19 +74,18 @@ def tustin(num, den, h: float):
 
     Parameters
     ----------
-    num, den : array_like
-        Continuous model, descending powers of s (proper).
-    h : float
-        Sampling period [s].
+    num, den, h
+        As :func:`zoh`.
 
     Returns
     -------
     b, a : ndarray
+        Same length, ``a`` monic.
 
     Raises
     ------
     ValueError
-        As :func:`zoh`.
+        For the arguments :func:`zoh` refuses.
 
     Examples
     --------

@@ -212,10 +212,8 @@ def tustin(num, den, h: float):
 
     Parameters
     ----------
-    num, den : array_like
-        Continuous numerator and denominator, descending powers of s.
-    h : float
-        Sampling period [s].
+    num, den, h
+        As :func:`zoh` (any order, deg num <= deg den).
 
     Returns
     -------
@@ -415,10 +413,8 @@ def discretize(num, den, h: float = 0.02, delay_s: float = 0.0, method: str = "z
 
     Parameters
     ----------
-    num, den : array_like
-        Continuous numerator and denominator, descending powers of s.
-    h : float
-        Sampling period [s].
+    num, den, h
+        Continuous model (descending powers of s) and sampling period [s], as :func:`zoh`.
     delay_s : float
         Input delay [s] (>= 0).
     method : {"zoh", "listing", "tustin"}

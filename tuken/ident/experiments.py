@@ -180,21 +180,11 @@ def table_4_3_experiment(nsr_percent, tau: float, n_samples: int = 2000, seed: i
     Parameters
     ----------
     nsr_percent : float
-        Noise-to-signal ratio [%] (``noise_definition``).
+        Noise-to-signal ratio [%].
     tau : float
         Time constant [s] of the noise colouring filter 1/(tau s + 1) (Fig 4.5).
-    n_samples : int
-        Record length (50 Hz samples).
-    seed : int
-        Seed of the input and noise generator.
-    noise_definition : {"input_variance", "output_variance", "output_std"}
-        How the NSR is defined (module docstring).
-    els_p0 : float
-        P(0) of the ELS.
-    methods : sequence of str
-        Estimators among ``"pmf-zoh"``, ``"pmf"``, ``"els"``, ``"srivc"``.
-    input : {"uniform", "gaussian"}
-        The input sequence.
+    n_samples, seed, noise_definition, els_p0, methods, input
+        As :func:`table_4_2_experiment`.
 
     Returns
     -------

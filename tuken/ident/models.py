@@ -146,8 +146,8 @@ def n_params(model) -> int:
 
     Parameters
     ----------
-    model : int or (int, int)
-        Preset 1-6 or ``(n, m)``.
+    model
+        A structure, as for :func:`resolve_structure`.
 
     Returns
     -------

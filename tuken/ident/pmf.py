@@ -323,14 +323,9 @@ class PoissonFilterChain:
 
     Parameters
     ----------
-    h : float
-        Sampling period [s].
-    lam : float
-        Filter pole [rad/s].
-    order : int
-        Highest moment index.
-    hold : {"zoh", "foh"}
-        Inter-sample assumption.
+    h, lam, order, hold
+        Sampling period [s], filter pole [rad/s], highest moment index and inter-sample
+        assumption, as for :func:`poisson_filter_coefficients`.
 
     Examples
     --------
