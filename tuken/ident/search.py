@@ -55,6 +55,7 @@ import numpy as np
 from ._checks import NoInformationError, finite_array, finite_scalar, positive
 from .candidates import Candidate, StepIdentification
 from .discretize import convert_listing, sampled_step_response
+from .identify import MIN_F, FitRules, _fit_structure, _pmf_ls, _result, choose_lam
 from .models import MODEL_STRUCTURES, resolve_structure
 from .pmf import poisson_filter_coefficients
 
@@ -160,7 +161,6 @@ def _identify_pmf(y, amplitude, step_index, h, models, max_delay_steps, lam, ref
                   progress):
     """``"pmf"``/``"srivc"``: the core fit of :func:`identify` on the step record, per model, with
     the step-test rules (regression from the step sample on, SSE after it, refinement +-h)."""
-    from .identify import FitRules, _fit_structure
     N = y.size
     t = h * np.arange(N)
     t_step = (step_index - 1) * h
@@ -200,7 +200,6 @@ def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, lam_mome
     Per candidate delay k the listing builds its own record (input stepped k samples after
     the step, output zeroed up to that sample); the fit is the core's PMF fit (U-D RLS over
     the rows n+2 .. ``last``, P(0) = 1e10 I, 1e3 I in ``tmodel5``)."""
-    from .identify import _pmf_ls
     n, m = MODEL_STRUCTURES[model]
     p0 = 1e3 if model == 5 else 1e10
     N = yb.size
@@ -246,7 +245,6 @@ def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, lam_mome
 
 
 def _identify_1991(y, amplitude, step_index, h, models, max_delay_steps, progress):
-    from .identify import _result
     N = y.size
     last = N - 30                                  # listing: 470 for N = 500
     yb = y - y[0]
@@ -325,7 +323,6 @@ def identify_step(y, amplitude, step_index: int = 250, h: float = 0.02, models=(
         if method == "pmf-1991":
             lam = 1.0
         else:
-            from .identify import choose_lam
             i0 = int(step_index) - 1
             yb = y - float(np.mean(y[: int(step_index)]))
             u = np.where(np.arange(y.size) >= i0, float(amplitude), 0.0)
@@ -363,7 +360,6 @@ def _require_information(res, best):
     gives F > 30.  Otherwise :class:`~tuken.ident.NoInformationError` is raised instead of
     returning a "best" model.
     """
-    from .identify import MIN_F
     if best is None:
         if not any(c.valid for c in res.candidates):
             return
