@@ -3,22 +3,22 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import control
 import numpy as np
 
-from .discretize import DiscreteModel, discretize, sampled_step_response
+from .discretize import sampled_step_response
 from .models import resolve_structure, structure_name
+from .srivc import ModelView
 
 __all__ = ["Candidate", "StepIdentification"]
 
 
 
 @dataclass(frozen=True)
-class Candidate:
+class Candidate(ModelView):
     """One identified model: ``num(s)/den(s) * exp(-delay_s s)``.
 
-    Fields
-    ------
+    Attributes
+    ----------
     model : structure 1-6 (Section 4.4.1).  num, den : continuous coefficients,
         descending powers of s, ``den[0] == 1``.  delay_s : delay (s).
     sse : sum of squared errors between the measured (baseline-removed) record and the
@@ -27,6 +27,19 @@ class Candidate:
         methods: unstable or failed).  theta : ``[a1..an, b1..]`` (listing order).
     method, h, n_window : method name, sampling period, error-window length.
     aic, yic : information criteria (NaN if not computed); see ``identify_step``.
+    iterations : SRIVC iterations (0 for the PMF methods).
+    P : covariance estimate of :attr:`theta` (SRIVC's, else the output-error one; None if
+        rejected); ``se`` its standard errors.  fit, r2, F : fit measures of
+        :class:`~tuken.ident.Identification` over the error window.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> c = Candidate(2, np.array([6.0]), np.array([1.0, 3.8, 4.5]), 0.4, 12.5)
+    >>> c.theta, round(c.gain, 4), round(float(c.damping), 4), c.tf.delay_s
+    (array([3.8, 4.5, 6. ]), 1.3333, 0.8957, 0.4)
+    >>> c.discretize(0.02).delay_steps
+    20
     """
 
     model: int
@@ -41,10 +54,10 @@ class Candidate:
     aic: float = float("nan")
     yic: float = float("nan")
     iterations: int = 0
-
-    @property
-    def theta(self) -> np.ndarray:
-        return np.concatenate([self.den[1:], self.num])
+    P: np.ndarray | None = field(default=None, repr=False)
+    fit: float = float("nan")
+    r2: float = float("nan")
+    F: float = float("nan")
 
     @property
     def order(self) -> int:
@@ -54,19 +67,6 @@ class Candidate:
     def delay_steps(self) -> float:
         """Delay in sampling periods (may be fractional for refined delays)."""
         return self.delay_s / self.h
-
-    @property
-    def tf(self) -> control.TransferFunction:
-        """Continuous delay-free part as ``control.TransferFunction``; the delay is kept as its
-        attribute ``delay_s`` (so ``pole_placement(c.tf, h=...)`` sees it)."""
-        g = control.tf(self.num, self.den)
-        g.delay_s = float(self.delay_s)
-        return g
-
-    def tf_pade(self, order: int = 3) -> control.TransferFunction:
-        """The model with the delay replaced by its Pade approximation of ``order``."""
-        g = control.tf(self.num, self.den)
-        return g if self.delay_s == 0 else g * control.tf(*control.pade(float(self.delay_s), order))
 
     @property
     def poles(self) -> np.ndarray:
@@ -117,11 +117,6 @@ class Candidate:
             return None
         return float(np.sqrt(q[1]))
 
-    def discretize(self, h: float | None = None, method: str = "zoh") -> DiscreteModel:
-        """Sampled model (``DiscreteModel``: ``.tf`` with dt = h, ``.delay_s``,
-        ``.delay_steps``).  Default h: the identification sampling period."""
-        return discretize(self.num, self.den, self.h if h is None else h, self.delay_s, method)
-
     def response(self, t, step_time: float, amplitude: float) -> np.ndarray:
         """Exact sampled response to ``amplitude`` stepped at ``step_time`` (delay added)."""
         return sampled_step_response(self.num, self.den, t, step_time + self.delay_s, amplitude)
@@ -156,6 +151,36 @@ class StepIdentification:
     ``best``: the selected one (``criterion``); ``sse_grid``: array (models x delays)
     of the SSE on the delay grid (NaN/inf where rejected), with ``delay_grid_s``;
     ``record``: the baseline-removed measured record; ``t``; ``step_time``.
+
+    Attributes
+    ----------
+    candidates : tuple of Candidate
+        The best-delay candidate of each model tried (in model order).
+    best : Candidate or None
+        The selected one (``criterion``).
+    method, criterion : str
+        As given to :func:`~tuken.ident.identify_step`.
+    amplitude, h : float
+        Step size and sampling period [s].
+    step_index : int
+        The step follows this (1-based) sample.
+    record : ndarray
+        The baseline-removed measured record; ``t`` its times [s].
+    step_time : float
+        t_step = (step_index - 1) h [s].
+    delay_grid_s, sse_grid : ndarray
+        The delay grid [s] and the (models x delays) SSE on it (inf where rejected).
+    baseline : float
+        What was subtracted from the record.
+    window : (int, int)
+        First and last sample of the error window.
+
+    Examples
+    --------
+    >>> from tuken.ident import identify_step, step_record
+    >>> res = identify_step(step_record([6.0], [1.0, 3.8, 4.5], 0.4), 100.0, models=(1, 2), refine_delay=False)
+    >>> res.best.model, res.sse_grid.shape, res.select("aic").model
+    (2, (2, 31), 2)
     """
 
     candidates: tuple
