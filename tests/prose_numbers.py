@@ -22,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 
-_REF_WORDS = r"(?:Eqs?\.?|Equations?|Tables?|Tab\.|Sections?|Secs?\.?|Figures?|Figs?\.?|Appendix|Chapter|Ch\.?|§|l\.|lines?)"
+_REF_WORDS = r"(?:Eqs?\.?|Equations?|Tables?|Tab\.|Sections?|Secs?\.?|Figures?|Figs?\.?|Appendix|Chapter|Ch\.?|§|l\.|lines?|CFR)"
 _NUMBER = re.compile(r"(?<![\w.\-−])[-−]?\d+\.\d+(?![\w.]*\w)")
 _REF_RUN = re.compile(_REF_WORDS + r"\s*((?:[A-C]?\d+(?:\.\d+)+(?:\s*[-–,/]\s*|\s+and\s+|\s+or\s+|\s+to\s+)?)+)")
 

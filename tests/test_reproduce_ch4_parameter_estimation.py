@@ -105,6 +105,68 @@ EXPECTED = {
         'DMI NSR 80% b_2': R,
         'DMI NSR 80% SSE': R,
     },
+    'table4.2-monte-carlo-N250': {
+        'CMI NSR 0% a_1': R,
+        'CMI NSR 0% a_2': R,
+        'CMI NSR 0% b_1': N,
+        'CMI NSR 0% b_2': N,
+        'CMI NSR 0% SSE': R,
+        'CMI NSR 5% a_1': R,
+        'CMI NSR 5% a_2': R,
+        'CMI NSR 5% b_1': R,
+        'CMI NSR 5% b_2': R,
+        'CMI NSR 5% SSE': N,
+        'CMI NSR 15% a_1': R,
+        'CMI NSR 15% a_2': R,
+        'CMI NSR 15% b_1': R,
+        'CMI NSR 15% b_2': R,
+        'CMI NSR 15% SSE': N,
+        'CMI NSR 30% a_1': R,
+        'CMI NSR 30% a_2': R,
+        'CMI NSR 30% b_1': R,
+        'CMI NSR 30% b_2': R,
+        'CMI NSR 30% SSE': N,
+        'CMI NSR 50% a_1': R,
+        'CMI NSR 50% a_2': R,
+        'CMI NSR 50% b_1': R,
+        'CMI NSR 50% b_2': R,
+        'CMI NSR 50% SSE': N,
+        'CMI NSR 80% a_1': R,
+        'CMI NSR 80% a_2': R,
+        'CMI NSR 80% b_1': R,
+        'CMI NSR 80% b_2': R,
+        'CMI NSR 80% SSE': N,
+        'DMI NSR 0% a_1': R,
+        'DMI NSR 0% a_2': R,
+        'DMI NSR 0% b_1': R,
+        'DMI NSR 0% b_2': R,
+        'DMI NSR 0% SSE': R,
+        'DMI NSR 5% a_1': R,
+        'DMI NSR 5% a_2': R,
+        'DMI NSR 5% b_1': N,
+        'DMI NSR 5% b_2': N,
+        'DMI NSR 5% SSE': N,
+        'DMI NSR 15% a_1': R,
+        'DMI NSR 15% a_2': R,
+        'DMI NSR 15% b_1': N,
+        'DMI NSR 15% b_2': R,
+        'DMI NSR 15% SSE': R,
+        'DMI NSR 30% a_1': R,
+        'DMI NSR 30% a_2': R,
+        'DMI NSR 30% b_1': N,
+        'DMI NSR 30% b_2': N,
+        'DMI NSR 30% SSE': R,
+        'DMI NSR 50% a_1': R,
+        'DMI NSR 50% a_2': R,
+        'DMI NSR 50% b_1': N,
+        'DMI NSR 50% b_2': N,
+        'DMI NSR 50% SSE': R,
+        'DMI NSR 80% a_1': R,
+        'DMI NSR 80% a_2': R,
+        'DMI NSR 80% b_1': N,
+        'DMI NSR 80% b_2': N,
+        'DMI NSR 80% SSE': R,
+    },
     'table4.3-monte-carlo': {
         'NSR 0% a_1': R,
         'NSR 0% a_2': R,
@@ -210,6 +272,31 @@ def test_table_4_2_shape_of_the_claims(tables):
     assert rows["DMI NSR 5% a_1"].computed < 0.6
     # PMF b1 falls with the noise level (not "immune"): 80 % is below 75 % of the truth
     assert rows["CMI NSR 80% b_1"].computed < 0.75 * 0.6861
+
+
+def test_table_4_2_both_readings_of_n(tables):
+    """Table 4.2 leaves N unstated: the listing's 500 samples and the text's 250 (Section 4.4.1) are both
+    scored, each row stating its record length, filter and reading."""
+    first, second = tables["table4.2-monte-carlo"], tables["table4.2-monte-carlo-N250"]
+    assert (ch4.MC_SAMPLES, ch4.MC_SAMPLES_TEXT) == (500, 250)
+    assert [r.item for r in first] == [r.item for r in second] and len(second) == 60
+    for table, n in ((first, 500), (second, 250)):
+        assert f"N = {n}:" in table.title
+        for r in table:
+            assert r.kind == "monte-carlo" and f"N = {n}," in r.reason and "N read as" in r.reason
+            assert ("FOH output filters" in r.reason) == r.item.startswith("CMI")
+    a, b = ({r.item: r for r in t} for t in (first, second))
+    # the shorter record hides less of the PMF bias: b1 at 80 % NSR is nearer the truth (0.6861e-3) at N = 250
+    assert abs(b["CMI NSR 80% b_1"].computed - 0.6861) < 0.7 * abs(a["CMI NSR 80% b_1"].computed - 0.6861)
+    # the noise-free rows do not depend on N
+    for item in ("CMI NSR 0% a_1", "DMI NSR 0% b_1"):
+        assert b[item].computed == pytest.approx(a[item].computed, abs=1e-4)
+
+
+def test_both_readings_are_on_the_scorecard():
+    from tuken.reproduce import MODULES
+    assert ch4.__name__ in MODULES
+    assert {"table4.2-monte-carlo", "table4.2-monte-carlo-N250"} <= set(getattr(ch4, "SCORECARD", ch4.TABLES))
 
 
 def test_pmf_bias_grows_with_record_length_srivc_does_not():

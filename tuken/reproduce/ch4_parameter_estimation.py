@@ -25,6 +25,13 @@ Groups (:data:`TABLES`):
     gives the printed noise-free row, which equals Eq 4.20), DMI with ``"els"``
     (Eqs 4.21-4.24, P(0) = 1e10 as the listing's ``rud``).  SRIVC and the listing-style ZOH PMF are shown beside
     them by :func:`side_by_side_4_2` / :func:`side_by_side_4_3` (not printed, so not scored).
+``table4.2-monte-carlo-N250``
+    the same experiment and rule under the *second reading* of Table 4.2's unstated record
+    length: :data:`MC_SAMPLES_TEXT` = 250 samples, the 5 s at 50 Hz of the text's own
+    identification records (Section 4.4.1: "sampled at a 50 Hz sampling rate for 5 seconds",
+    J summed over 250 samples).  The first reading (:data:`MC_SAMPLES`, 500) is the length of
+    the listing's identification arrays.  Both groups are scored; the record length and the
+    filters are stated in every row's reason.
 ``eq4.35``
     (i) Eq 4.35's common denominator sampled (ZOH) at the 5 Hz control rate against the
     plant hard-coded in PROGRAM ENGINE's design (a1, a2 agree; b1, b2 are 1.6 % above the
@@ -57,7 +64,8 @@ from ..ident import MISOEstimator, identify_step, monte_carlo, poisson_filter_co
 from ..scorecard import RULES, Comparison, ComparisonTable
 from ..scorecard import monte_carlo as monte_carlo_row
 
-__all__ = ["TABLES", "LISTING_FILTER_CONSTANTS", "MC_SEEDS", "MC_SAMPLES", "ROUNDING_SAMPLES",
+__all__ = ["TABLES", "LISTING_FILTER_CONSTANTS", "MC_SEEDS", "MC_SAMPLES", "MC_SAMPLES_TEXT",
+           "TABLE_4_2_READINGS", "ROUNDING_SAMPLES", "table_4_2_text_reading_table",
            "TABLE_4_2_LEVELS", "ELS_P0", "TABLE_4_3_LEVELS", "filter_constants_table", "eq_4_20_table",
            "table_4_2_table", "table_4_3_table", "eq_4_35_table", "table_6_1_model1_table",
            "table_4_2_monte_carlo", "table_4_3_monte_carlo", "side_by_side_4_2", "side_by_side_4_3",
@@ -85,6 +93,13 @@ MC_SEEDS = tuple(range(5))
 #: (a1 = 1.35 instead of the exact 1.9404 the printed DMI 0 % row shows).
 ELS_P0 = 1e10
 MC_SAMPLES = 500
+#: the second reading of Table 4.2's unstated record length: 250 samples, the 5 s at 50 Hz of the
+#: text's identification records (Section 4.4.1); :data:`MC_SAMPLES` is the listing's 500
+MC_SAMPLES_TEXT = 250
+#: the two readings of Table 4.2's N: record length -> where it comes from
+TABLE_4_2_READINGS = {MC_SAMPLES: "the listing's identification records (500 samples, 10 s at 50 Hz)",
+                      MC_SAMPLES_TEXT: "the text's identification records (Section 4.4.1: 5 s at 50 Hz, "
+                                       "250 samples)"}
 ROUNDING_SAMPLES = 8
 TABLE_4_2_LEVELS = (0, 5, 15, 30, 50, 80)
 TABLE_4_3_LEVELS = ((10, 0.2), (30, 0.2), (50, 0.2), (10, 1.0), (30, 1.0), (50, 1.0),
@@ -173,9 +188,11 @@ def _mc_rows(source, label, printed_row, mean, std, n_seeds, reason):
 
 
 def table_4_2_table(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> ComparisonTable:
-    """Table 4.2: CMI (PMF) and DMI (ELS) at every printed NSR, seeded Monte Carlo."""
+    """Table 4.2: CMI (PMF) and DMI (ELS) at every printed NSR, seeded Monte Carlo of ``n_samples``
+    samples per record (the text gives no record length: :data:`TABLE_4_2_READINGS`)."""
     mc = table_4_2_monte_carlo(n_samples, tuple(seeds))
     t = reference.load("4.2")
+    reading = TABLE_4_2_READINGS.get(n_samples, "a record length of the caller's choice")
     rows = []
     for r in t.as_dicts():
         i = TABLE_4_2_LEVELS.index(int(r["NSR"]))
@@ -183,9 +200,15 @@ def table_4_2_table(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> Com
         why = ("PMF LS, lam = 1, FOH output filters, N = %d, NSR = var(e)/var(u)" % n_samples if method == "pmf"
                else "recursive ELS (Eqs 4.21-4.24), P(0) = 1e10, N = %d, NSR = var(e)/var(u)" % n_samples)
         rows += _mc_rows("Table 4.2", f"{r['method']} NSR {r['NSR']}%", r, mc.mean[method][i], mc.std[method][i],
-                         len(mc.seeds), why)
-    return ComparisonTable(f"Table 4.2: PMF vs ELS, seeded Monte Carlo (seeds {list(mc.seeds)}, N = {n_samples})",
-                           tuple(rows), note=RULES["monte-carlo"])
+                         len(mc.seeds), f"{why}; N read as {reading}")
+    return ComparisonTable(f"Table 4.2: PMF vs ELS, seeded Monte Carlo (seeds {list(mc.seeds)}, N = {n_samples}: "
+                           f"{reading})", tuple(rows), note=RULES["monte-carlo"])
+
+
+def table_4_2_text_reading_table(seeds: tuple = MC_SEEDS) -> ComparisonTable:
+    """Table 4.2 under the second reading of its unstated N: :data:`MC_SAMPLES_TEXT` (250) samples,
+    the 5-s records of Section 4.4.1 (same estimators, filters, seeds and rule as :func:`table_4_2_table`)."""
+    return table_4_2_table(MC_SAMPLES_TEXT, seeds)
 
 
 def table_4_3_table(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> ComparisonTable:
@@ -472,6 +495,7 @@ TABLES = {
     "ch4-filter-constants": filter_constants_table,
     "eq4.20-from-eq4.19": eq_4_20_table,
     "table4.2-monte-carlo": table_4_2_table,
+    "table4.2-monte-carlo-N250": table_4_2_text_reading_table,
     "table4.3-monte-carlo": table_4_3_table,
     "eq4.35": eq_4_35_table,
     "table6.1-model1": table_6_1_model1_table,
