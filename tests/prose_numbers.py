@@ -35,7 +35,7 @@ def _strip(text: str) -> str:
     text = re.sub(r"\{glue(?::\w+)?\}`[^`]*`", " ", text)
     text = re.sub(r"\]\([^)]*\)", "]", text)          # link targets
     text = re.sub(r"<[^>]+>", " ", text)                # html tags
-    text = re.sub(r"^#+\s*[A-C]?[\d.]+", " ", text, flags=re.M)   # section numbers of headings
+    text = re.sub(r"^#+\s*[A-C]?[\d.]+(?:\s*[-–]\s*[\d.]+)?", " ", text, flags=re.M)   # section numbers of headings
     return text
 
 

@@ -18,10 +18,10 @@ CEILING = {
     "appendix_b_tables.ipynb": 0,
     "ch7_conclusions.ipynb": 0,
     "scorecard.ipynb": 0,
-    "ch3_system_modelling.ipynb": 52,
-    "ch4_parameter_estimation.ipynb": 28,
-    "ch5_1_epa_cycle.ipynb": 14,
-    "ch5_controller_design.ipynb": 33,
+    "ch3_system_modelling.ipynb": 0,
+    "ch4_parameter_estimation.ipynb": 0,
+    "ch5_1_epa_cycle.ipynb": 0,
+    "ch5_controller_design.ipynb": 0,
     "ch6_1_self_tuning.ipynb": 89,
     "ch6_2_adaptive_comparison.ipynb": 19,
     "errata.ipynb": 117,
@@ -75,3 +75,18 @@ def test_a_hidden_cell_backs_the_numbers_it_asserts(tmp_path):
     path = tmp_path / "page.ipynb"
     path.write_text(json.dumps({"cells": cells}))
     assert unbacked(path) == [(2, "0.43")]      # a visible cell does not back prose
+
+
+def test_every_glued_key_is_defined():
+    """A ``{glue:text}`key`` role needs a ``glue("key", ...)`` call in a code cell of the same page (the book
+    build fails otherwise; this finds it without building)."""
+    for path in NOTEBOOKS:
+        cells = json.loads(path.read_text(encoding="utf-8"))["cells"]
+        used, defined = set(), set()
+        for cell in cells:
+            text = "".join(cell["source"])
+            if cell["cell_type"] == "markdown":
+                used |= {m.split(":")[0] for m in re.findall(r"\{glue(?::\w+)?\}`([^`]+)`", text)}
+            else:
+                defined |= set(re.findall(r"""\bglue\(\s*["']([^"']+)["']""", text))
+        assert used <= defined, f"{path.name}: glued but never defined: {sorted(used - defined)}"
