@@ -322,3 +322,36 @@ def test_fig_4_9_record_and_reidentification():
     np.testing.assert_allclose(th, [3.76, 4.34, 5.55, 4.15], rtol=1e-3)
     with pytest.raises(ValueError, match="noise_std"):
         ch4.fig_4_9_record(noise_std=-1)
+
+
+def test_eq_4_35_consistent_rows_are_reachable_jointly():
+    """The four 'consistent' rows of eq4.35 (ENGINE's a1, a2, cb1, cb2) come from one computation (the ZOH of
+    Eq 4.35's speed part at 5 Hz): one set of inputs inside Eq 4.35's printed rounding gives all four to half a
+    unit of the listing's digits together; the throttle numerator (b1, b2) stays out of reach."""
+    from scipy.optimize import minimize
+
+    from tuken import reference
+    from tuken.ident import zoh
+    c = reference.claim
+    names = ("listing.safe_a1", "listing.safe_a2", "listing.safe_cb1_numerator", "listing.safe_cb2_numerator")
+    target = np.array([c(n) for n in names])
+    half = np.array([reference.half_unit(c(n)) for n in names])
+
+    def sampled(x):
+        a1, a2, k = 3.76 + 0.005 * x[0], 4.34 + 0.005 * x[1], 4.15 + 0.005 * x[2]
+        nz, dz, _ = zoh(np.array([k]), np.array([1.0, a1, a2]), 0.2)
+        return np.array([dz[1], dz[2], nz[-2], nz[-1]])
+
+    def excess(x):
+        r = np.abs(sampled(np.clip(x, -1, 1)) - target) / half
+        return float(np.sum(np.maximum(r - 1, 0) ** 2))
+
+    assert excess(np.zeros(3)) > 1.0                      # the printed Eq 4.35 itself misses them
+    best = min((minimize(excess, np.array(x0), method="Nelder-Mead",
+                         options=dict(xatol=1e-6, fatol=1e-14, maxiter=4000)) for x0 in ([0, 0, 0], [0.5, -0.5, -0.5])),
+               key=lambda r: r.fun)
+    x = np.clip(best.x, -1, 1)
+    assert np.all(np.abs(sampled(x) - target) <= half * (1 + 1e-6))
+    rows = {r.item: r for r in ch4.eq_4_35_table()}
+    assert [rows[i].status for i in rows if i.startswith(("A(z)", "speed part"))] == ["consistent"] * 4
+    assert all(rows[i].status == "not reproduced" for i in rows if i.startswith("throttle part"))

@@ -56,25 +56,25 @@ EXPECTED = {
     },
     'eq6.12-6.14-origin-observer': {
         ('Eq 6.12', 'R: coefficient of z^2'): P,
-        ('Eq 6.12', 'R: coefficient of z'): P,
+        ('Eq 6.12', 'R: coefficient of z'): N,
         ('Eq 6.12', 'R: coefficient of z^0'): P,
-        ('Eq 6.13', 'S: coefficient of z^3'): P,
+        ('Eq 6.13', 'S: coefficient of z^3'): N,
         ('Eq 6.13', 'S: coefficient of z^2'): N,
-        ('Eq 6.13', 'S: coefficient of z'): P,
-        ('Eq 6.13', 'S: coefficient of z^0'): P,
+        ('Eq 6.13', 'S: coefficient of z'): N,
+        ('Eq 6.13', 'S: coefficient of z^0'): N,
         ('Eq 6.14', 'T: coefficient of z^3'): P,
         ('Section 6.1', 'unstable root of R (Eq 6.12)'): P,
     },
     'eq6.15-6.17-modified-search': {
-        ('Eq 6.15', 'R*: coefficient of z^2'): P,
+        ('Eq 6.15', 'R*: coefficient of z^2'): N,
         ('Eq 6.15', 'R*: coefficient of z'): P,
         ('Eq 6.15', 'R*: coefficient of z^0'): P,
         ('Eq 6.16', 'S*: coefficient of z^3'): P,
-        ('Eq 6.16', 'S*: coefficient of z^2'): P,
-        ('Eq 6.16', 'S*: coefficient of z'): P,
-        ('Eq 6.16', 'S*: coefficient of z^0'): P,
+        ('Eq 6.16', 'S*: coefficient of z^2'): N,
+        ('Eq 6.16', 'S*: coefficient of z'): N,
+        ('Eq 6.16', 'S*: coefficient of z^0'): N,
         ('Eq 6.17', 'T*: coefficient of z^3'): P,
-        ('Eq 6.17', 'T*: coefficient of z^2'): P,
+        ('Eq 6.17', 'T*: coefficient of z^2'): N,
         ('Eq 6.17', 'T*: coefficient of z'): P,
         ('Eq 6.17', 'T*: coefficient of z^0'): P,
         ('Section 6.1', 'observer zero a_o where the search stops'): P,
@@ -158,6 +158,35 @@ def test_eqs_6_12_6_17_from_a_plant_inside_the_rounding():
     assert max(m["6.12"] + m["6.15"]) <= 1.0 and m["a_o"] == pytest.approx(0.42)
     assert max(m["6.14"] + m["6.16"] + m["6.17"]) <= 2.5
     assert 26 < min(m["6.13"][i] for i in (0, 2, 3)) and max(m["6.13"]) < 60
+
+
+def test_eqs_6_12_6_17_are_judged_jointly(tables):
+    """The joint rule: the consistent rows of Eqs 6.12-6.17 are exactly those that one plant inside Eq 6.10's
+    rounding (PLANT_6_10_JOINT) reaches together; the rest are not reproduced, although the stated plant's
+    rounding band (coefficient by coefficient) contains every one of them."""
+    assert ch5.in_box_6_10(ch5.PLANT_6_10_JOINT) and ch5.in_box_6_10(ch5.PLANT_6_10_INSIDE_ROUNDING)
+    assert not ch5.in_box_6_10(((0.0756, 0.00236, -0.049), (1.0, -2.245, 1.717, -0.450)))
+    m = ch5.inside_rounding_misfits(ch5.PLANT_6_10_JOINT)
+    # every coefficient of Eqs 6.12-6.17 within 7 half units together (the corner plant leaves S of 6.13 27-59 off)
+    assert max(max(m[eq]) for eq in ("6.12", "6.13", "6.14", "6.15", "6.16", "6.17")) < 7.5
+    assert m["a_o"] == pytest.approx(0.42) and abs(m["root"] - (-14.4)) <= 0.05
+    n_joint = 0
+    for name in ("eq6.12-6.14-origin-observer", "eq6.15-6.17-modified-search"):
+        for r in tables[name]:
+            if not r.source.startswith("Eq") or r.item == "S: coefficient of z^2":
+                continue
+            eq = r.source.split()[1]
+            printed = list(reference.equation(eq)["num"])
+            k = int(r.item.rsplit("^", 1)[1]) if "^" in r.item else (1 if r.item.endswith("z") else 0)
+            misfit = m[eq][len(printed) - 1 - k]
+            assert (r.status in (R, P)) == (misfit <= 1.001), (r.item, misfit, r.status)
+            n_joint += misfit <= 1.001
+    assert n_joint == 9
+    # the joint search itself: a short run from the nominal plant stays in the box and improves on it
+    b, a, f = ch5.joint_search_6_10(starts=[np.zeros(6)], maxfev=60)
+    assert ch5.in_box_6_10((b, a))
+    b0, a0, f0 = ch5.joint_search_6_10(starts=[np.zeros(6)], maxfev=1)
+    assert f < f0
 
 
 def test_partly_rows_lie_inside_the_rounding_band(tables):

@@ -146,14 +146,90 @@ def _joint_status(key, eq, poly, i, nominal_ok: bool):
 PLANT_6_10_INSIDE_ROUNDING = ((0.075076, 0.002365, -0.049391), (1.0, -2.245494, 1.716989, -0.4505))
 
 
-def inside_rounding_misfits() -> dict:
-    """Eqs 6.12-6.17 from :data:`PLANT_6_10_INSIDE_ROUNDING`: |designed - printed| in half printed units.
+#: the best plant found inside the printed rounding of Eq 6.10 for *all* coefficients of Eqs 6.12-6.17 together
+#: (:func:`joint_search_6_10`: Nelder-Mead from six starts on the summed squared excess over one half unit, 461.6
+#: read for Eq 6.13's 46.16, 2.4 CPU-minutes); b2, a2 and a3 sit on the edge of the box.  It decides the
+#: *consistent* rows of Eqs 6.12-6.17 (the joint rule of the scorecard), as :func:`joint_fit_6_1` does for 6.3-6.9.
+PLANT_6_10_JOINT = ((0.0750349018190417, 0.002365, -0.049341252463279216),
+                    (1.0, -2.2448524869810367, 1.7165, -0.4505))
+
+_EQS_6_10 = ("6.12", "6.13", "6.14", "6.15", "6.16", "6.17")
+
+
+def _box_6_10():
+    e = reference.equation("6.10")
+    b0, a0 = np.array(e["num"], float), np.array(e["den"][1:], float)
+    hb = np.array([reference.half_unit(v) for v in e["num"]])
+    ha = np.array([reference.half_unit(v) for v in e["den"][1:]])
+    return b0, hb, a0, ha
+
+
+def joint_search_6_10(starts=None, maxfev: int = 6000, seed: int = 0):
+    """Search the rounding box of Eq 6.10 for the plant that gives Eqs 6.12-6.17 best *together*.
+
+    Objective: the sum over every printed coefficient of Eqs 6.12-6.17 (46.16 read as 461.6) of
+    ``max(misfit - 1, 0)**2``, misfit in half printed units; observers a_o = 0 and 0.42 (tau = 0.30 s).
+    ``starts``: points of the box in units of its half-widths (default: the nominal plant, the
+    :data:`PLANT_6_10_INSIDE_ROUNDING` corner and four uniform draws of ``seed``).  Returns ``(b, a, objective)``.
+    :data:`PLANT_6_10_JOINT` is its result with the defaults (several CPU-minutes).
+    """
+    from scipy.optimize import minimize
+
+    from ..design import pole_placement
+    b0, hb, a0, ha = _box_6_10()
+    items = []
+    for eq in _EQS_6_10:
+        pr = [float(v) for v in reference.equation(eq)["num"]]
+        hu = [reference.half_unit(v) for v in reference.equation(eq)["num"]]
+        if eq == "6.13":
+            pr[1], hu[1] = 461.6, 0.05
+        items += [(eq, i, p, h) for i, (p, h) in enumerate(zip(pr, hu)) if p != 0 and not (i == 0 and p == 1)]
+    target = np.array([p for *_, p, _h in items])
+    half = np.array([h for *_, h in items])
+
+    def plant(x):
+        x = np.clip(x, -1, 1)
+        return list(b0 + hb * x[:3]), [1.0] + list(a0 + ha * x[3:])
+
+    def excess(x):
+        b, a = plant(x)
+        d0 = pole_placement(b, a, 0.2, 0.30, observer=0.0)
+        d1 = pole_placement(b, a, 0.2, 0.30, observer=0.42)
+        polys = dict(zip(_EQS_6_10, (d0.R, d0.S, d0.T, d1.R, d1.S, d1.T)))
+        got = np.array([np.asarray(polys[eq], float)[-len(reference.equation(eq)["num"]):][i]
+                        for eq, i, _p, _h in items])
+        return float(np.sum(np.maximum(np.abs(got - target) / half - 1, 0) ** 2))
+
+    if starts is None:
+        ib, ia = PLANT_6_10_INSIDE_ROUNDING
+        corner = np.r_[(np.array(ib) - b0) / hb, (np.array(ia[1:]) - a0) / ha]
+        rng = np.random.default_rng(seed)
+        starts = [corner, np.zeros(6)] + [rng.uniform(-1, 1, 6) for _ in range(4)]
+    best = min((minimize(excess, np.asarray(x0, float), method="Nelder-Mead",
+                         options=dict(xatol=1e-5, fatol=1e-10, maxiter=maxfev, maxfev=maxfev)) for x0 in starts),
+               key=lambda r: r.fun)
+    b, a = plant(best.x)
+    return tuple(float(v) for v in b), tuple(float(v) for v in a), float(best.fun)
+
+
+def in_box_6_10(plant) -> bool:
+    """Whether ``plant = (b, a)`` lies inside the printed rounding of Eq 6.10."""
+    b0, hb, a0, ha = _box_6_10()
+    b, a = np.asarray(plant[0], float), np.asarray(plant[1][1:], float)
+    return bool(np.all(np.abs(b - b0) <= hb * (1 + 1e-9)) and np.all(np.abs(a - a0) <= ha * (1 + 1e-9)))
+
+
+@lru_cache(maxsize=4)
+def inside_rounding_misfits(plant=PLANT_6_10_INSIDE_ROUNDING) -> dict:
+    """Eqs 6.12-6.17 from ``plant`` (default :data:`PLANT_6_10_INSIDE_ROUNDING`; :data:`PLANT_6_10_JOINT`
+    decides the joint statuses): |designed - printed| in half printed units.
 
     Eq 6.13's z^2 coefficient is read as 461.6 (erratum E6.3, one decimal).  Returns
-    ``{eq: [misfit per printed coefficient]}`` plus ``"a_o"`` (where the search stops).
+    ``{eq: [misfit per printed coefficient]}`` plus ``"a_o"`` (where the search stops) and
+    ``"root"`` (the unstable root of R of Eq 6.12).
     """
     from ..design import pole_placement
-    b, a = PLANT_6_10_INSIDE_ROUNDING
+    b, a = plant
     d0 = pole_placement(list(b), list(a), 0.2, 0.30, observer=0.0)
     ds = pole_placement(list(b), list(a), 0.2, 0.30, observer="search")
     out = {}
@@ -165,7 +241,28 @@ def inside_rounding_misfits() -> dict:
         poly = np.asarray(poly, float)[-len(printed):]
         out[eq] = [float(abs(c - p) / h) for c, p, h in zip(poly, printed, hu)]
     out["a_o"] = float(ds.a_o)
+    roots = np.roots(np.asarray(d0.R, float))
+    out["root"] = float(roots[np.argmax(np.abs(roots))].real)
     return out
+
+
+def _joint_status_610(eq, i, nominal_ok: bool):
+    """(status, reason) of coefficient ``i`` of Eq ``eq`` (6.12-6.17) under the joint test."""
+    r = inside_rounding_misfits(PLANT_6_10_JOINT)[eq][i]
+    if r <= 1.0 + 1e-3:
+        return ("reproduced" if nominal_ok else "consistent",
+                f"one plant inside Eq 6.10's rounding gives it together with the other coefficients of Eqs "
+                f"6.12-6.17 that it reaches (misfit {r:.2f} half units)")
+    return ("not reproduced", f"the best plant found inside Eq 6.10's rounding for Eqs 6.12-6.17 together misses "
+                              f"it by {r:.2f} half units (the stated plant's rounding band alone would contain it)")
+
+
+def _joint_scalar(printed, nominal, joint_value):
+    """fixed_status of a scalar of Eqs 6.12-6.17 (the root of R, the search's end point) under the joint test."""
+    tol = reference.half_unit(printed)
+    if abs(nominal - printed) <= tol * (1 + 1e-12):
+        return None
+    return "consistent" if abs(joint_value - printed) <= tol * (1 + 1e-9) else "not reproduced"
 
 
 def _power_label(k: int) -> str:
@@ -209,6 +306,9 @@ def _poly_rows(eq, poly_name, comp, band_key=None, reasons=None, skip_leading_on
         if band_key in ("6.3-6.5", "6.7-6.9"):
             nominal_ok = abs(float(comp[i]) - p) <= reference.half_unit(p) * (1 + 1e-12)
             status, reason = _joint_status(band_key, eq, poly_name, i, nominal_ok)
+        elif band_key in ("6.12-6.14", "6.15-6.17"):
+            nominal_ok = abs(float(comp[i]) - p) <= reference.half_unit(p) * (1 + 1e-12)
+            status, reason = _joint_status_610(eq, i, nominal_ok)
         if b is not None:
             reason = f"{reason} [rounding band {b[0]:.4g} .. {b[1]:.4g}]".strip()
         if overrides and k in overrides:
@@ -304,13 +404,14 @@ def origin_observer_table() -> ComparisonTable:
                       "rounding gives 461.35)")}
         rows += _poly_rows(eq, p, c[eq], band_key="6.12-6.14", reasons=_WHY_610, overrides=ov)
     printed_root = reference.claim("eq6_12_unstable_root")
+    joint = inside_rounding_misfits(PLANT_6_10_JOINT)
     b = bands("6.12-6.14")["max_root"]
     band = (-float(b[1]), -float(b[0]))   # the unstable root is real and negative
     rows.append(Comparison("Section 6.1", "unstable root of R (Eq 6.12)", printed_root,
                            c["6.12 root"], reference.half_unit(printed_root),
                            reason=f"stated plant gives {c['6.12 root']:.2f}; over the rounding "
-                                  f"box {band[1]:.1f} .. {band[0]:.1f}",
-                           fixed_status=_status(printed_root, c["6.12 root"], band)))
+                                  f"box {band[1]:.1f} .. {band[0]:.1f}; the joint plant gives {joint['root']:.2f}",
+                           fixed_status=_joint_scalar(printed_root, c["6.12 root"], joint["root"])))
     return ComparisonTable("Eqs 6.12-6.14: observer at the origin (unstable R) for Eq 6.10",
                            tuple(rows))
 
@@ -322,13 +423,14 @@ def modified_search_table() -> ComparisonTable:
     for eq, p in (("6.15", "R"), ("6.16", "S"), ("6.17", "T")):
         rows += _poly_rows(eq, p, c[eq], band_key="6.15-6.17", reasons=_WHY_610)
     printed = reference.claim("modified_observer_zero")
+    joint = inside_rounding_misfits(PLANT_6_10_JOINT)
     b = bands("6.15-6.17")["a_o"]
     band = (float(b[0]), float(b[1]))
     rows.append(Comparison("Section 6.1", "observer zero a_o where the search stops", printed,
                            c["6.15 a_o"], reference.half_unit(printed),
                            reason=f"stated plant stops at {c['6.15 a_o']:.2f}; over the rounding "
-                                  f"box {band[0]:.2f} .. {band[1]:.2f}",
-                           fixed_status=_status(printed, c["6.15 a_o"], band)))
+                                  f"box {band[0]:.2f} .. {band[1]:.2f}; the joint plant stops at {joint['a_o']:.2f}",
+                           fixed_status=_joint_scalar(printed, c["6.15 a_o"], joint["a_o"])))
     return ComparisonTable("Eqs 6.15-6.17: the modified pole-zero assignment for Eq 6.10",
                            tuple(rows))
 
