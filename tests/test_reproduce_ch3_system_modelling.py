@@ -23,12 +23,12 @@ B = "by construction"
 EXPECTED = {
     'table3.1-derived': {
         'total displacement from bore 4.19 in, stroke 5.0 in, 4 cylinders': N,
-        'total displacement from bore 106.5 mm, stroke 127.0 mm, 4 cylinders': N,
-        'bore in mm': N,
+        'total displacement from bore 106.5 mm, stroke 127.0 mm, 4 cylinders': P,
+        'bore in mm': P,
         'stroke in mm': R,
         'maximum torque in N-m': N,
         'maximum power in kW': R,
-        'dynamometer maximum absorbed power in kW': N,
+        'dynamometer maximum absorbed power in kW': P,
         'dynamometer maximum delivered power in kW': R,
         'actuator maximum thrust in kg': N,
         'actuator maximum velocity in cm/s': R,

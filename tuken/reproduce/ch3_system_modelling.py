@@ -227,16 +227,26 @@ def table_3_1() -> ComparisonTable:
     e = JOHN_DEERE_4276T
     hu = reference.half_unit
     conv = "unit conversion of the printed value"
+    # reach of the inputs' rounding (the recomputed rule): corners of the bore/stroke boxes, half a printed unit
+    bmm, smm = bore["value_si"], stroke["value_si"]
+    corners = [math.pi / 4 * ((bmm + db) / 10) ** 2 * ((smm + ds) / 10) * cyl["value"]
+               for db in (-hu(bmm), hu(bmm)) for ds in (-hu(smm), hu(smm))]
+    reach_cm3 = max(abs(v - disp_cm3) for v in corners)
+    in3_as_cm3 = t["total_displacement"]["value"] * 2.54 ** 3
     rows = [
         Comparison("Table 3.1", "total displacement from bore 4.19 in, stroke 5.0 in, 4 cylinders",
                    t["total_displacement"]["value"], disp_in3, hu(t["total_displacement"]["value"]), unit="in^3",
-                   reason="pi/4 B^2 S z; the 3-digit bore (4.185-4.195 in) spans 275.1-276.4 in^3, "
-                          "so 276.0 is consistent with it but does not follow from 4.19"),
+                   reason="pi/4 B^2 S z; the 3-digit bore (4.185-4.195 in) alone would reach 276.0, but "
+                          f"276.0 in^3 = {in3_as_cm3:.1f} cm^3 cannot be the same engine as the printed 4525.2 cm^3 "
+                          "(276.05 in^3 at most is 4523.8 cm^3): jointly out of reach"),
         Comparison("Table 3.1", "total displacement from bore 106.5 mm, stroke 127.0 mm, 4 cylinders",
                    t["total_displacement"]["value_si"], disp_cm3, hu(t["total_displacement"]["value_si"]),
-                   unit="cm^3", reason="the metric bore and stroke give the printed 4525.2 cm^3 within 0.1"),
+                   unit="cm^3", reach=reach_cm3,
+                   reason="the metric bore and stroke give 4525.36 cm^3; inside their printed rounding (together "
+                          "with the 4.19-in bore) they reach 4525.2"),
         Comparison("Table 3.1", "bore in mm", bore["value_si"], bore["value"] * 25.4, hu(bore["value_si"]),
-                   unit="mm", reason="4.19 in = 106.43 mm; the printed 106.5 mm is the more precise bore"),
+                   unit="mm", reach=hu(bore["value"]) * 25.4,
+                   reason="4.19 in = 106.43 mm; 4.185-4.195 in reach 106.30-106.55 mm, so 106.5 mm is consistent"),
         Comparison("Table 3.1", "stroke in mm", stroke["value_si"], stroke["value"] * 25.4, hu(stroke["value_si"]),
                    unit="mm", reason=conv),
         Comparison("Table 3.1", "maximum torque in N-m", tq["value_si"], tq["value"] * NM_PER_FTLB,
@@ -246,7 +256,8 @@ def table_3_1() -> ComparisonTable:
                    unit="kW", reason=conv),
         Comparison("Table 3.1", "dynamometer maximum absorbed power in kW", t["maximum_absorbed_power"]["value_si"],
                    t["maximum_absorbed_power"]["value"] * KW_PER_BHP, hu(t["maximum_absorbed_power"]["value_si"]),
-                   unit="kW", reason="150 BHP = 111.85 kW, printed truncated to 111.8"),
+                   unit="kW", reach=hu(t["maximum_absorbed_power"]["value"]) * KW_PER_BHP,
+                   reason="150 BHP = 111.85 kW; 149.5-150.5 BHP reach 111.48-112.23 kW, so 111.8 is consistent"),
         Comparison("Table 3.1", "dynamometer maximum delivered power in kW", t["maximum_delivered_power"]["value_si"],
                    t["maximum_delivered_power"]["value"] * KW_PER_BHP, hu(t["maximum_delivered_power"]["value_si"]),
                    unit="kW", reason=conv),
