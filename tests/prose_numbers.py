@@ -22,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 
-_REF_WORDS = r"(?:Eqs?\.?|Equations?|Tables?|Tab\.|Sections?|Secs?\.?|Figures?|Figs?\.?|Appendix|Chapter|Ch\.?|§|l\.|lines?|CFR)"
+_REF_WORDS = r"(?:Eqs?\.?|Equations?|Tables?|Tab\.|Sections?|Secs?\.?|Figures?|Figs?\.?|Appendix|Chapter|Ch\.?|§|l\.|lines?)"
 _NUMBER = re.compile(r"(?<![\w.\-−])[-−]?\d+\.\d+(?![\w.]*\w)")
 _REF_RUN = re.compile(_REF_WORDS + r"\s*((?:[A-C]?\d+(?:\.\d+)+(?:\s*[-–,/]\s*|\s+and\s+|\s+or\s+|\s+to\s+)?)+)")
 
@@ -35,7 +35,7 @@ def _strip(text: str) -> str:
     text = re.sub(r"\{glue(?::\w+)?\}`[^`]*`", " ", text)
     text = re.sub(r"\]\([^)]*\)", "]", text)          # link targets
     text = re.sub(r"<[^>]+>", " ", text)                # html tags
-    text = re.sub(r"^#+\s*[A-C]?[\d.]+(?:\s*[-–]\s*[\d.]+)?", " ", text, flags=re.M)   # section numbers of headings
+    text = re.sub(r"^#+\s*[A-C]?[\d.]+", " ", text, flags=re.M)   # section numbers of headings
     return text
 
 

@@ -35,6 +35,21 @@ def test_every_notebook_has_a_ceiling():
     assert {nb.name for nb in NOTEBOOKS} == set(CEILING)
 
 
+def test_every_glued_key_is_defined():
+    """A ``{glue:text}`key`` role needs a ``glue("key", ...)`` call in a code cell of the same page (the book
+    build fails otherwise; this finds it without building)."""
+    for path in NOTEBOOKS:
+        cells = json.loads(path.read_text(encoding="utf-8"))["cells"]
+        used, defined = set(), set()
+        for cell in cells:
+            text = "".join(cell["source"])
+            if cell["cell_type"] == "markdown":
+                used |= {m.split(":")[0] for m in re.findall(r"\{glue(?::\w+)?\}`([^`]+)`", text)}
+            else:
+                defined |= set(re.findall(r"""\bglue\(\s*["']([^"']+)["']""", text))
+        assert used <= defined, f"{path.name}: glued but never defined: {sorted(used - defined)}"
+
+
 @pytest.mark.parametrize("name", sorted(CEILING))
 def test_prose_numbers_are_backed(name):
     path = next(nb for nb in NOTEBOOKS if nb.name == name)
@@ -76,17 +91,3 @@ def test_a_hidden_cell_backs_the_numbers_it_asserts(tmp_path):
     path.write_text(json.dumps({"cells": cells}))
     assert unbacked(path) == [(2, "0.43")]      # a visible cell does not back prose
 
-
-def test_every_glued_key_is_defined():
-    """A ``{glue:text}`key`` role needs a ``glue("key", ...)`` call in a code cell of the same page (the book
-    build fails otherwise; this finds it without building)."""
-    for path in NOTEBOOKS:
-        cells = json.loads(path.read_text(encoding="utf-8"))["cells"]
-        used, defined = set(), set()
-        for cell in cells:
-            text = "".join(cell["source"])
-            if cell["cell_type"] == "markdown":
-                used |= {m.split(":")[0] for m in re.findall(r"\{glue(?::\w+)?\}`([^`]+)`", text)}
-            else:
-                defined |= set(re.findall(r"""\bglue\(\s*["']([^"']+)["']""", text))
-        assert used <= defined, f"{path.name}: glued but never defined: {sorted(used - defined)}"
