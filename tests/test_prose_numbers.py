@@ -1,8 +1,7 @@
 """Numbers in the notebooks' prose come from code: glued, asserted in a hidden cell, or quoted as printed.
 
 ``prose_numbers.unbacked`` lists the decimal numbers of a page's markdown that nothing backs (see its
-docstring for the rules).  Pages brought under the rule must stay at zero; the pages not yet converted
-may not gain a single unbacked number (the ceilings below only go down).
+docstring for the rules).  Every page has none.
 """
 import json
 import re
@@ -12,33 +11,10 @@ from prose_numbers import NOTEBOOKS, prose_numbers, unbacked
 
 from tuken import reference
 
-#: unbacked prose numbers allowed per page (0 = fully backed); lower a ceiling when a page is converted
-CEILING = {
-    "appendix_a_regressions.ipynb": 0,
-    "appendix_b_tables.ipynb": 0,
-    "ch7_conclusions.ipynb": 0,
-    "scorecard.ipynb": 0,
-    "errata.ipynb": 0,        # the entries are rendered from the catalogue, checked in tests/test_errata.py
-    "ch3_system_modelling.ipynb": 52,
-    "ch4_parameter_estimation.ipynb": 28,
-    "ch5_1_epa_cycle.ipynb": 14,
-    "ch5_controller_design.ipynb": 33,
-    "ch6_1_self_tuning.ipynb": 0,
-    "ch6_2_adaptive_comparison.ipynb": 0,
-    "ch8_robustness.ipynb": 0,
-    "toolkit_own_data.ipynb": 0,
-}
-
-
-def test_every_notebook_has_a_ceiling():
-    assert {nb.name for nb in NOTEBOOKS} == set(CEILING)
-
-
-@pytest.mark.parametrize("name", sorted(CEILING))
-def test_prose_numbers_are_backed(name):
-    path = next(nb for nb in NOTEBOOKS if nb.name == name)
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[nb.name for nb in NOTEBOOKS])
+def test_prose_numbers_are_backed(path):
     bad = unbacked(path)
-    assert len(bad) <= CEILING[name], f"{name}: {len(bad)} unbacked prose numbers (ceiling {CEILING[name]}): {bad}"
+    assert not bad, f"{path.name}: {len(bad)} unbacked prose numbers: {bad}"
 
 
 def test_quoted_values_are_printed_values():

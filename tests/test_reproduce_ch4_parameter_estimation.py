@@ -182,6 +182,30 @@ EXPECTED = {
 }
 
 
+#: Table 4.2 under the second reading of N (250 samples): every cell reproduced except these
+_N250_NOT = {
+    'CMI NSR 0% b_1',
+    'CMI NSR 0% b_2',
+    'CMI NSR 5% SSE',
+    'CMI NSR 15% SSE',
+    'CMI NSR 30% SSE',
+    'CMI NSR 50% SSE',
+    'CMI NSR 80% SSE',
+    'DMI NSR 5% b_1',
+    'DMI NSR 5% b_2',
+    'DMI NSR 5% SSE',
+    'DMI NSR 15% b_1',
+    'DMI NSR 30% b_1',
+    'DMI NSR 30% b_2',
+    'DMI NSR 50% b_1',
+    'DMI NSR 50% b_2',
+    'DMI NSR 80% b_1',
+    'DMI NSR 80% b_2',
+}
+EXPECTED['table4.2-monte-carlo-N250'] = {item: N if item in _N250_NOT else R
+                                         for item in EXPECTED['table4.2-monte-carlo']}
+
+
 @pytest.fixture(scope="module")
 def tables():
     return {name: fn() for name, fn in ch4.TABLES.items()}
@@ -212,6 +236,31 @@ def test_table_4_2_shape_of_the_claims(tables):
     assert rows["CMI NSR 80% b_1"].computed < 0.75 * 0.6861
 
 
+def test_table_4_2_both_readings_of_n(tables):
+    """Table 4.2 leaves N unstated: the listing's 500 samples and the text's 250 (Section 4.4.1) are both
+    scored, each row stating its record length, filter and reading."""
+    first, second = tables["table4.2-monte-carlo"], tables["table4.2-monte-carlo-N250"]
+    assert (ch4.MC_SAMPLES, ch4.MC_SAMPLES_TEXT) == (500, 250)
+    assert [r.item for r in first] == [r.item for r in second] and len(second) == 60
+    for table, n in ((first, 500), (second, 250)):
+        assert f"N = {n}:" in table.title
+        for r in table:
+            assert r.kind == "monte-carlo" and f"N = {n}," in r.reason and "N read as" in r.reason
+            assert ("FOH output filters" in r.reason) == r.item.startswith("CMI")
+    a, b = ({r.item: r for r in t} for t in (first, second))
+    # the shorter record hides less of the PMF bias: b1 at 80 % NSR is nearer the truth (0.6861e-3) at N = 250
+    assert abs(b["CMI NSR 80% b_1"].computed - 0.6861) < 0.7 * abs(a["CMI NSR 80% b_1"].computed - 0.6861)
+    # the noise-free rows do not depend on N
+    for item in ("CMI NSR 0% a_1", "DMI NSR 0% b_1"):
+        assert b[item].computed == pytest.approx(a[item].computed, abs=1e-4)
+
+
+def test_both_readings_are_on_the_scorecard():
+    from tuken.reproduce import MODULES
+    assert ch4.__name__ in MODULES
+    assert {"table4.2-monte-carlo", "table4.2-monte-carlo-N250"} <= set(getattr(ch4, "SCORECARD", ch4.TABLES))
+
+
 def test_pmf_bias_grows_with_record_length_srivc_does_not():
     from tuken.ident import monte_carlo
     short = monte_carlo([30], 500, (0, 1), methods=("pmf", "srivc"))
@@ -235,3 +284,36 @@ def test_fig_4_9_record_and_reidentification():
     np.testing.assert_allclose(th, [3.76, 4.34, 5.55, 4.15], rtol=1e-3)
     with pytest.raises(ValueError, match="noise_std"):
         ch4.fig_4_9_record(noise_std=-1)
+
+
+def test_eq_4_35_consistent_rows_are_reachable_jointly():
+    """The four 'consistent' rows of eq4.35 (ENGINE's a1, a2, cb1, cb2) come from one computation (the ZOH of
+    Eq 4.35's speed part at 5 Hz): one set of inputs inside Eq 4.35's printed rounding gives all four to half a
+    unit of the listing's digits together; the throttle numerator (b1, b2) stays out of reach."""
+    from scipy.optimize import minimize
+
+    from tuken import reference
+    from tuken.ident import zoh
+    c = reference.claim
+    names = ("listing.safe_a1", "listing.safe_a2", "listing.safe_cb1_numerator", "listing.safe_cb2_numerator")
+    target = np.array([c(n) for n in names])
+    half = np.array([reference.half_unit(c(n)) for n in names])
+
+    def sampled(x):
+        a1, a2, k = 3.76 + 0.005 * x[0], 4.34 + 0.005 * x[1], 4.15 + 0.005 * x[2]
+        nz, dz, _ = zoh(np.array([k]), np.array([1.0, a1, a2]), 0.2)
+        return np.array([dz[1], dz[2], nz[-2], nz[-1]])
+
+    def excess(x):
+        r = np.abs(sampled(np.clip(x, -1, 1)) - target) / half
+        return float(np.sum(np.maximum(r - 1, 0) ** 2))
+
+    assert excess(np.zeros(3)) > 1.0                      # the printed Eq 4.35 itself misses them
+    best = min((minimize(excess, np.array(x0), method="Nelder-Mead",
+                         options=dict(xatol=1e-6, fatol=1e-14, maxiter=4000)) for x0 in ([0, 0, 0], [0.5, -0.5, -0.5])),
+               key=lambda r: r.fun)
+    x = np.clip(best.x, -1, 1)
+    assert np.all(np.abs(sampled(x) - target) <= half * (1 + 1e-6))
+    rows = {r.item: r for r in ch4.eq_4_35_table()}
+    assert [rows[i].status for i in rows if i.startswith(("A(z)", "speed part"))] == ["consistent"] * 4
+    assert all(rows[i].status == "not reproduced" for i in rows if i.startswith("throttle part"))
