@@ -11,6 +11,7 @@ from prose_numbers import NOTEBOOKS, prose_numbers, unbacked
 
 from tuken import reference
 
+
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[nb.name for nb in NOTEBOOKS])
 def test_prose_numbers_are_backed(path):
     bad = unbacked(path)
