@@ -1,17 +1,27 @@
-"""Kernel-side update latency of the book's widgets (one slider move = one callback + one PNG).
+"""Kernel-side update latency of the book's widgets (one control change = one callback + one PNG).
 
-Targets on a quiet machine: the Chapter 5 design explorer <= 0.3 s per a_o move, the others
-<= 1 s.  The browser round trip adds a little (``tests/live_widgets_check.py`` measures it in
-JupyterLab).  Run: ``.venv/bin/python benchmarks/bench_widgets.py`` (prints the load average
-too: on a shared machine the numbers scale with it).
+Targets on a quiet machine (issue 15): the Chapter 5 design explorer <= 0.3 s per update, the
+Chapter 4 noise explorer and the Chapter 6 cycle widget <= 1 s.  Every control of every widget
+is moved; each line gives the median and the maximum of the wall time and of the CPU time of
+the process (``time.process_time``: with ``OPENBLAS_NUM_THREADS=1`` it is what the wall time
+would be on a quiet machine, and it does not grow with the load of a shared one).  A move to a
+setting seen before is served from the widget's cache; the lines marked "new" move to settings
+not seen before (the cost a reader pays once).  The browser round trip adds a little
+(``tests/live_widgets_check.py`` measures it in JupyterLab).
+
+Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_widgets.py`` (exit 1 if a CPU
+median misses its target).
 """
 import os
 import statistics
+import sys
 import time
 
 import matplotlib
 
 matplotlib.use("Agg")
+
+RESULTS = []
 
 
 def controls(w):
@@ -20,28 +30,58 @@ def controls(w):
 
 def moves(w, name, values):
     c = controls(w)[name]
-    out = []
+    wall, cpu = [], []
     for v in values:
-        t = time.perf_counter()
+        t, p = time.perf_counter(), time.process_time()
         c.value = v
-        out.append(time.perf_counter() - t)
-    return out
+        wall.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - p)
+    return wall, cpu
 
 
-def report(label, ts):
-    print(f"{label:44s} median {statistics.median(ts):.3f} s  max {max(ts):.3f} s  (n={len(ts)})")
+def report(label, target, times):
+    wall, cpu = times
+    med = statistics.median(cpu)
+    RESULTS.append((label, target, med))
+    print(f"{label:52s} wall median {statistics.median(wall):.3f} max {max(wall):.3f} | "
+          f"CPU median {med:.3f} max {max(cpu):.3f} s  (n={len(cpu)}, target {target} s)",
+          flush=True)
 
 
-if __name__ == "__main__":
+def main() -> int:
     from tuken.widgets.ch4_parameter_estimation import noise_widget
-    from tuken.widgets.ch5_controller_design import design_widget
+    from tuken.widgets.ch5_controller_design import PLANTS, design_widget
     from tuken.widgets.ch6_2_adaptive_comparison import cycle_widget
     print("load average:", os.getloadavg())
     w = design_widget(a_o=0.46)
-    report("ch5 design explorer, a_o moves (0.47..0.60)", moves(w, "observer a_o", [0.47 + 0.01 * k for k in range(14)]))
-    report("ch5 design explorer, a_o moves (0.01..0.10)", moves(w, "observer a_o", [0.01 * k for k in range(1, 11)]))
-    report("ch5 design explorer, tau moves", moves(w, "τ [s]", [0.35, 0.40, 0.45]))
+    report("ch5 a_o moves (0.47..0.60)", 0.3, moves(w, "observer a_o", [0.47 + 0.01 * k for k in range(14)]))
+    report("ch5 a_o moves (0.01..0.10)", 0.3, moves(w, "observer a_o", [0.01 * k for k in range(1, 11)]))
+    report("ch5 tau moves, new", 0.3, moves(w, "τ [s]", [0.35, 0.40, 0.45, 0.50]))
+    report("ch5 tau moves, seen", 0.3, moves(w, "τ [s]", [0.35, 0.40, 0.45, 0.50]))
+    report("ch5 integrator / cancel toggles", 0.3,
+           [a + b for a, b in zip(moves(w, "integrator", [False, True]), moves(w, "cancel zeros", [True, False]))])
+    report("ch5 plant changes", 0.3, moves(w, "plant", list(PLANTS)[1:] + list(PLANTS)[:1]))
     w = noise_widget()
-    report("ch4 noise explorer, NSR moves", moves(w, "NSR [%]", [5.0, 10.0, 15.0]))
-    w = cycle_widget(duration_s=120)
-    report("ch6 cycle widget (120 s), seed moves", moves(w, "seed", [1, 2]))
+    report("ch4 NSR moves, new (N 500, 3 seeds)", 1.0, moves(w, "NSR [%]", [5.0, 10.0, 15.0, 20.0]))
+    report("ch4 NSR moves, seen", 1.0, moves(w, "NSR [%]", [5.0, 10.0, 15.0, 20.0]))
+    report("ch4 record length moves, new (N 1000..4000)", 1.0,
+           moves(w, "record length N", [1000, 2000, 3000, 4000]))
+    report("ch4 seeds moves, new (3 -> 4 -> 5 at N 4000)", 1.0, moves(w, "seeds", [4, 5]))
+    report("ch4 seeds moves, seen", 1.0, moves(w, "seeds", [3, 4, 5]))
+    w = cycle_widget()
+    for strategy in ("one-shot", "gain-scheduling", "adaptive", "fixed", "one-shot-cancel"):
+        report(f"ch6 strategy {strategy}, new (200 s)", 1.0, moves(w, "strategy", [strategy]))
+    report("ch6 seed moves, new (one-shot-cancel, 200 s)", 1.0, moves(w, "seed", [1, 2]))
+    controls(w)["strategy"].value = "one-shot"
+    report("ch6 cycle length moves, new (one-shot, seed 2)", 1.0, moves(w, "cycle length [s]", [120, 300]))
+    report("ch6 prefilter toggles, new (one-shot, 300 s)", 1.0, moves(w, "prefilter rad/s", [6.5]))
+    report("ch6 moves back to settings seen", 1.0, moves(w, "prefilter rad/s", [1.45, 6.5, 1.45]))
+    print("load average:", os.getloadavg())
+    missed = [(label, target, med) for label, target, med in RESULTS if med > target]
+    for label, target, med in missed:
+        print(f"MISSED {label}: CPU median {med:.3f} s > {target} s")
+    return 1 if missed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

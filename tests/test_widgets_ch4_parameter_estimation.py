@@ -87,3 +87,39 @@ def test_fig_4_4_and_family():
     mu0 = fam.curves[("pmf", 300)][0]
     assert mu0[0] == pytest.approx(0.6861e-3, rel=2e-3) and mu0[1] < mu0[0]
     assert figs.plot_family(fam, 0.6861e-3).axes
+
+
+def test_the_widget_figure_shows_the_latest_result(widget):
+    c = controls(widget)
+    c["NSR [%]"].value = 20.0
+    v = widget.result
+    fig = widget.figure
+    for m in ("pmf", "els", "srivc"):
+        np.testing.assert_allclose(fig.steps[m].get_ydata(), v.step[m])
+        np.testing.assert_allclose(fig.points[m].get_ydata(), 1e3 * v.estimates[m][:, 2])
+    assert fig.title.get_text().startswith(f"NSR 20 %, N = {v.n_samples}:")
+    lo, hi = fig.a1.get_ylim()
+    b1 = np.concatenate([1e3 * v.estimates[m][:, 2] for m in v.estimates])
+    assert lo < b1[b1 > 0].min() and b1.max() < hi          # every estimate inside the b1 panel
+    assert fig.png()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_settings_seen_before_are_not_identified_again(widget, monkeypatch, capsys):
+    import tuken.widgets.ch4_parameter_estimation as mod
+    calls = []
+    real = mod.table_4_2_experiment
+    monkeypatch.setattr(mod, "table_4_2_experiment", lambda *a, **k: calls.append(a) or real(*a, **k))
+    c = controls(widget)
+    c["seeds"].value = 2
+    c["NSR [%]"].value = 45.0                     # a new setting: both seeds run, and say so
+    first = widget.result
+    assert sorted(a[2] for a in calls) == [0, 1]
+    assert "identifying seed 1 (2 of 2 new" in capsys.readouterr().out
+    c["NSR [%]"].value = 50.0
+    capsys.readouterr()
+    c["NSR [%]"].value = 45.0                     # back: nothing runs, nothing to say
+    assert len(calls) == 4
+    assert "identifying" not in capsys.readouterr().out
+    np.testing.assert_array_equal(widget.result.estimates["els"], first.estimates["els"])
+    c["seeds"].value = 3                          # one more seed: only that one runs
+    assert [a[2] for a in calls[4:]] == [2]

@@ -75,3 +75,42 @@ def test_a_run_that_stops_early_says_why_in_the_figure():
     assert "stopped early at 79 s" in fig.axes[0].get_title()
     assert "nan" not in fig.axes[0].get_title()
     plt.close(fig)
+
+
+def test_the_widget_figure_says_why_a_run_stopped():
+    from tuken.widgets.ch6_2_adaptive_comparison import ITEMS, CycleFigure
+    t = np.arange(0.0, 120.0)
+    torque = np.where(t < 80, 50.0, np.nan)
+    reason = "run stopped at 80.0 s of the 120-s cycle: cell safety stop: implausible torque"
+    stopped = CycleView("adaptive", 0, 120, 6.5, t, np.full_like(t, 50.0), torque, np.full_like(t, 1200.0),
+                        np.full_like(t, 1200.0), {k: float("nan") for k in ITEMS}, (reason,), 0, False, reason)
+    fig = CycleFigure()
+    fig.update(stopped)
+    assert fig.why.get_visible() and "Why: " in fig.why.get_text() and "implausible torque" in fig.why.get_text()
+    assert all(line.get_visible() and line.get_xdata()[0] == 79.0 for line in fig.stops)
+    assert "stopped early at 79 s" in fig.title.get_text() and "nan" not in fig.title.get_text()
+    done = CycleView("adaptive", 0, 120, 1.45, t, np.full_like(t, 50.0), np.full_like(t, 49.0),
+                     np.full_like(t, 1200.0), np.full_like(t, 1190.0), {k: 0.5 for k in ITEMS}, (), 0, True, "")
+    fig.update(done)                               # the same figure, a run that completed
+    assert not fig.why.get_visible() and not any(line.get_visible() for line in fig.stops)
+    assert "torque: SE 0.50 ft-lb" in fig.title.get_text()
+    np.testing.assert_array_equal(fig.meas_t.get_ydata(), done.torque_ftlb)
+    assert fig.png()[:4] == b"\x89PNG"
+
+
+def test_widget_runs_each_setting_once(widget, monkeypatch, capsys):
+    import tuken.widgets.ch6_2_adaptive_comparison as mod
+    calls = []
+    real = mod.run_short_cycle
+    monkeypatch.setattr(mod, "run_short_cycle", lambda *a, **k: calls.append(a) or real(*a, **k))
+    c = controls(widget)
+    c["strategy"].value = "one-shot"
+    c["prefilter rad/s"].value = 1.45
+    c["seed"].value = 5                            # new: runs, and says so first
+    assert len(calls) == 1 and "running the first 120 s" in capsys.readouterr().out
+    five = widget.result
+    c["seed"].value = 0
+    c["seed"].value = 5                            # seen: no run, no message
+    assert len(calls) <= 2 and "running" not in capsys.readouterr().out
+    assert widget.result is five
+    np.testing.assert_array_equal(widget.figure.meas_t.get_ydata(), five.torque_ftlb)

@@ -14,14 +14,14 @@ they draw, as a widget callback must.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 import scipy.signal
 
 from tuken.ident import table_4_2_experiment
+from tuken.widgets._common import Memo
 
-__all__ = ["METHODS", "NoiseView", "explore_noise", "noise_widget"]
+__all__ = ["METHODS", "NoiseView", "NoiseFigure", "explore_noise", "noise_widget"]
 
 METHODS = ("pmf", "els", "srivc")
 
@@ -76,11 +76,22 @@ def _step(th, n=150):
     return scipy.signal.lfilter([0.0, b1, b2], [1.0, -a1, -a2], np.ones(n))
 
 
-@lru_cache(maxsize=256)
-def _experiment(nsr_percent: float, n_samples: int, seed: int) -> dict:
-    """One seeded run of the Section 4.3.3 experiment (cached: moving a slider back is instant)."""
+def _identify(nsr_percent: float, n_samples: int, seed: int) -> dict:
     r = table_4_2_experiment(nsr_percent, n_samples, seed, methods=METHODS, els_p0=1e10)
     return {m: np.asarray(r.estimates[m]) for m in METHODS}
+
+
+_RUNS = Memo(_identify, maxsize=512)
+
+
+def _key(nsr_percent, n_samples, seed) -> tuple:
+    return float(nsr_percent), int(n_samples), int(seed)
+
+
+def _experiment(nsr_percent: float, n_samples: int, seed: int) -> dict:
+    """One seeded run of the Section 4.3.3 experiment, cached (moving a slider back, or to
+    a setting seen before, is instant)."""
+    return _RUNS(_key(nsr_percent, n_samples, seed))
 
 
 def explore_noise(nsr_percent: float = 30.0, n_samples: int = 500, n_seeds: int = 3, draw: bool = True
@@ -121,10 +132,66 @@ def _draw(v: NoiseView):
     for ax in (a0, a1):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small")
-    fig.suptitle(f"NSR {v.nsr_percent:g} %, N = {v.n_samples}: " + ", ".join(
-        f"{m} gain error {100 * v.gain_error[m]:+.1f} %" for m in METHODS), fontsize=10)
+    fig.suptitle(_title(v), fontsize=10)
     fig.tight_layout()
     return fig
+
+
+class NoiseFigure:
+    """The two panels of the noise explorer, built once and updated in place.
+
+    :meth:`update` changes the data of the step-response lines and of the b1 markers, the
+    b1 axis limits and the title; :meth:`png` renders with Agg at the figure's dpi (see
+    :mod:`tuken.widgets._common`).  It draws what :func:`_draw` draws.
+    """
+
+    def __init__(self, dpi: float = 80):
+        from matplotlib.figure import Figure
+        from matplotlib.ticker import MaxNLocator
+        self.fig = fig = Figure(figsize=(10, 3.8), dpi=dpi)
+        self.a0, self.a1 = a0, a1 = fig.subplots(1, 2)
+        t = 0.02 * np.arange(150)
+        a0.plot(t, _step(TRUE), "k", lw=2, label="Eq 4.19 sampled (true)")
+        self.steps, self.points = {}, {}
+        for i, m in enumerate(METHODS):
+            self.steps[m] = a0.plot(t, np.zeros_like(t), color=f"C{i}", ls=("-", ":", "--")[i],
+                                    label=f"{m} (mean parameters)")[0]
+            self.points[m] = a1.plot([], [], "o", color=f"C{i}", label=m)[0]
+        a0.set_xlabel("time [s]")
+        a0.set_ylabel("unit step response")
+        a0.set_ylim(-0.2, 2.0)
+        a1.axhline(1e3 * TRUE[2], color="k", lw=1, label="true b1")
+        a1.set_yscale("log")
+        a1.set_xlabel("seed")
+        a1.set_ylabel("b1 [1e-3]")
+        a1.xaxis.set_major_locator(MaxNLocator(integer=True))
+        for ax in (a0, a1):
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize="small")
+        self.title = fig.suptitle("", fontsize=10)
+        fig.tight_layout(rect=(0, 0, 1, 0.93))
+
+    def update(self, v: NoiseView) -> None:
+        """Show ``v``."""
+        b1 = [1e3 * TRUE[2]]
+        for i, m in enumerate(METHODS):
+            self.steps[m].set_ydata(v.step[m])
+            self.points[m].set_data(np.arange(len(v.seeds)) + 0.1 * i, 1e3 * v.estimates[m][:, 2])
+            b1 += list(1e3 * v.estimates[m][:, 2])
+        b1 = np.abs(np.asarray(b1, float))
+        b1 = b1[np.isfinite(b1) & (b1 > 0)]
+        self.a1.set_xlim(-0.4, len(v.seeds) - 0.4)
+        self.a1.set_ylim(b1.min() / 1.6, b1.max() * 1.6)
+        self.title.set_text(_title(v))
+
+    def png(self) -> bytes:
+        from tuken.widgets._common import png
+        return png(self.fig)
+
+
+def _title(v: NoiseView) -> str:
+    return f"NSR {v.nsr_percent:g} %, N = {v.n_samples}: " + ", ".join(
+        f"{m} gain error {100 * v.gain_error[m]:+.1f} %" for m in METHODS)
 
 
 def noise_widget(nsr_percent: float = 30.0, n_samples: int = 500, n_seeds: int = 3):
@@ -132,7 +199,9 @@ def noise_widget(nsr_percent: float = 30.0, n_samples: int = 500, n_seeds: int =
 
     Children (in order): NSR slider (0-100 %), record-length slider (250-4000 samples),
     seeds slider (1-5), then the output area.  ``widget.result`` holds the latest
-    :class:`NoiseView`."""
+    :class:`NoiseView`.  Every (NSR, N, seed) run is cached, so a setting seen before
+    answers at once; a new one identifies only the seeds not yet run, saying which.
+    ``widget.figure`` is the :class:`NoiseFigure` the callback redraws."""
     import ipywidgets as W
     _check(float(nsr_percent), n_samples, n_seeds)
     style = {"description_width": "initial"}
@@ -144,23 +213,30 @@ def noise_widget(nsr_percent: float = 30.0, n_samples: int = 500, n_seeds: int =
         n_seeds=W.IntSlider(value=n_seeds, min=1, max=5, step=1, description="seeds",
                             continuous_update=False, style=style),
     )
-
+    figure = NoiseFigure()
     calls = []
 
     def update(nsr_percent, n_samples, n_seeds):
-        # a large record takes seconds per seed: say what is running, then show the figure.  Not on
-        # the first call, made while the cell itself runs: a clear_output there can leave a
-        # notebook executor (nbclient) waiting for the cell to go idle until its timeout.
+        # a long record takes a few tenths of a second per seed: say which seeds run, then
+        # show the figure.  Not on the first call, made while the cell itself runs.
         from IPython.display import clear_output
+
+        from tuken.widgets._common import show_png
         progress = bool(calls)
         calls.append(1)
-        for s in range(int(n_seeds)):
+        todo = [s for s in range(int(n_seeds)) if _key(nsr_percent, n_samples, s) not in _RUNS]
+        for k, s in enumerate(todo):
             if progress:
-                print(f"identifying seed {s + 1} of {n_seeds} (NSR {nsr_percent:g} %, N = {n_samples}) ...",
-                      flush=True)
+                print(f"identifying seed {s} ({k + 1} of {len(todo)} new; NSR {nsr_percent:g} %, "
+                      f"N = {n_samples}) ...", flush=True)
             _experiment(float(nsr_percent), int(n_samples), s)
-        if progress:
+        if progress and todo:
             clear_output(wait=True)
-        return explore_noise(nsr_percent, n_samples, n_seeds, draw=True)
+        view = explore_noise(nsr_percent, n_samples, n_seeds, draw=False)
+        figure.update(view)
+        show_png(figure.png())
+        return view
 
-    return W.interactive(update, **controls)
+    w = W.interactive(update, **controls)
+    w.figure = figure
+    return w

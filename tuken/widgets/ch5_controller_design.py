@@ -131,9 +131,10 @@ class DesignFigure:
     """The four panels of the design explorer, built once and updated in place.
 
     :meth:`update` changes only the data of the existing artists (step responses, roots of
-    R, the sweep curves and the two a_o markers) and the title; :meth:`png` renders the
-    figure with Agg, without the two-pass tight bounding box of the inline backend.  This is
-    what keeps one slider move of the widget well under 0.3 s.
+    R, the sweep curves and the two a_o markers), the title and, in steps, the axis limits;
+    :meth:`png` renders the figure with Agg, without the two-pass tight bounding box of the
+    inline backend, and redraws only the data artists when no limit changed.  This is what
+    keeps one move of any control of the widget under 0.3 s.
     """
 
     def __init__(self, fig=None, dpi: float = 80):
@@ -178,39 +179,48 @@ class DesignFigure:
         self._laid_out = False
 
     def _dynamic(self):
-        return (self.lines["y_dist"], self.lines["u_dist"], self.r_in, self.r_out, self.chosen,
-                self.title)
+        # drawn in this order over the kept image: data, then the legends (so that no
+        # line runs over a legend box), then the title
+        return (*self.lines.values(), self.r_in, self.r_out, self.sweep_line, self.mm_line,
+                self.chosen, self.search,
+                *(ax.get_legend() for ax in (self.ay, self.au, self.az, self.ao)), self.title)
 
     @staticmethod
     def _limits(values, old, pad=0.06):
         """New y-limits for ``values``, or None when ``old`` still fits them well (the data
-        inside, and spanning at least a third of the range)."""
+        inside, and spanning at least a quarter of the range)."""
         lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
         span = max(hi - lo, 1e-9)
         if old is not None and old[0] <= lo and hi <= old[1] and span >= (old[1] - old[0]) / 4:
             return None
         return lo - pad * span, hi + pad * span
 
+    @staticmethod
+    def _set_ylim(ax, lim) -> bool:
+        """Set ``lim`` on ``ax`` if it differs; True when it did (a full redraw is needed)."""
+        if np.allclose(ax.get_ylim(), lim, rtol=1e-9):
+            return False
+        ax.set_ylim(*lim)
+        return True
+
     def update(self, v: DesignView, sweep) -> None:
-        """Show ``v`` (and ``sweep``, redrawn only when it is a different sweep).
+        """Show ``v`` (and ``sweep``).
 
         Sets ``self.full`` to whether the next :meth:`png` must redraw everything (new axis
-        limits, a new sweep) or only the artists that a move of ``a_o`` changes.
+        limits) or only the data artists, over the kept image of axes, ticks and legends.
+        Axis limits change in steps (hysteresis on the step responses, decades on the
+        sweep, fixed steps in the z-plane), so most moves of any control redraw only data.
         """
         full = not self._laid_out
         for key in ("y", "u", "y_dist", "u_dist"):
-            line = self.lines[key]
-            new = getattr(v, key)
-            if key in ("y", "u"):
-                old_x, old_y = line.get_data()
-                if len(old_y) != len(new) or not np.allclose(old_y, new, rtol=1e-6, atol=1e-9):
-                    full = True
-            line.set_data(v.t, new)
+            self.lines[key].set_data(v.t, getattr(v, key))
         for ax, key in ((self.ay, "y"), (self.au, "u")):
             lim = self._limits(np.concatenate([getattr(v, key), getattr(v, key + "_dist")]),
                                None if full else ax.get_ylim())
             if lim is not None:
                 ax.set_ylim(*lim)
+                full = True
+            if not np.allclose(ax.get_xlim(), (float(v.t[0]), float(v.t[-1]))):
                 ax.set_xlim(float(v.t[0]), float(v.t[-1]))
                 full = True
         rr = v.r_roots
@@ -223,16 +233,19 @@ class DesignFigure:
             self.az.set_xlim(-lim, lim)
             self.az.set_ylim(-lim, lim)
             full = True
-        if sweep is not self._sweep:
-            mr = np.maximum(sweep.max_r1_root, 1e-3)
-            self.sweep_line.set_data(sweep.a_o, mr)
-            self.ao.set_ylim(min(1e-3, mr.min()) * 0.8, max(10.0, mr.max()) * 1.5)
-            self.mm_line.set_data(sweep.a_o, sweep.modulus_margin)
-            self.ao2.set_ylim(0, max(1e-3, float(np.nanmax(sweep.modulus_margin))) * 1.1)
-            s = sweep.search_a_o if np.isfinite(sweep.search_a_o) else np.nan
-            self.search.set_xdata([s, s])
-            self._sweep = sweep
-            full = True
+        mr = np.maximum(sweep.max_r1_root, 1e-3)
+        self.sweep_line.set_data(sweep.a_o, mr)
+        decades = (10.0 ** np.floor(np.log10(min(1e-3, mr.min()) * 0.8)),
+                   10.0 ** np.ceil(np.log10(max(10.0, mr.max()) * 1.5)))
+        full |= self._set_ylim(self.ao, decades)
+        self.mm_line.set_data(sweep.a_o, sweep.modulus_margin)
+        top = max(1e-3, float(np.nanmax(sweep.modulus_margin))) * 1.1
+        old = self.ao2.get_ylim()[1]
+        if full or not (top <= old <= 2 * top):
+            full |= self._set_ylim(self.ao2, (0.0, top))
+        s = sweep.search_a_o if np.isfinite(sweep.search_a_o) else np.nan
+        self.search.set_xdata([s, s])
+        self._sweep = sweep
         self.chosen.set_xdata([v.a_o, v.a_o])
         state = "implementable" if v.implementable else "NOT implementable (unstable R)"
         search = f"{v.search_a_o:.2f}" if np.isfinite(v.search_a_o) else "fails"
@@ -247,17 +260,13 @@ class DesignFigure:
     def png(self) -> bytes:
         """The figure as PNG bytes (Agg, at the figure's dpi).
 
-        A full redraw draws the static parts once (axes, ticks, legends, the reference
-        step and the sweep) and keeps that image; otherwise only the artists a move of
-        ``a_o`` changes are drawn over the kept image (blitting).
+        A full redraw draws the static parts once (axes, ticks, grids, legends) and keeps
+        that image; otherwise only the data artists and the title are drawn over the kept
+        image (blitting).
         """
-        import io
-
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from PIL import Image as PILImage
-        canvas = self.fig.canvas
-        if not isinstance(canvas, FigureCanvasAgg):
-            canvas = FigureCanvasAgg(self.fig)
+        from tuken.widgets._common import canvas as agg_canvas
+        from tuken.widgets._common import png
+        canvas = agg_canvas(self.fig)
         dyn = self._dynamic()
         if getattr(self, "full", True) or getattr(self, "_background", None) is None:
             for art in dyn:
@@ -269,10 +278,7 @@ class DesignFigure:
         renderer = canvas.get_renderer()
         for art in dyn:
             art.draw(renderer)
-        buf = io.BytesIO()
-        PILImage.frombuffer("RGBA", canvas.get_width_height(), bytes(canvas.buffer_rgba()),
-                            "raw", "RGBA", 0, 1).convert("RGB").save(buf, "png", compress_level=1)
-        return buf.getvalue()
+        return png(self.fig, draw=False)
 
 
 def design_widget(plant: str = "Eq 6.10 (3rd order)", tau: float = 0.30, a_o: float = 0.0,
@@ -298,10 +304,12 @@ def design_widget(plant: str = "Eq 6.10 (3rd order)", tau: float = 0.30, a_o: fl
     figure = DesignFigure()
 
     def update(plant, tau, a_o, integrator, cancel_zeros):
-        from IPython.display import Image, display
+        from tuken.widgets._common import show_png
         view = explore_design(plant, tau, a_o, integrator, cancel_zeros, draw=False)
         figure.update(view, _sweep(plant, view.tau, view.integrator, view.cancel_zeros))
-        display(Image(figure.png(), format="png"))
+        show_png(figure.png())
         return view
 
-    return W.interactive(update, **controls)
+    w = W.interactive(update, **controls)
+    w.figure = figure
+    return w

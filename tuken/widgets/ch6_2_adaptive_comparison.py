@@ -19,8 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from tuken.strategies import STRATEGY_NAMES
+from tuken.widgets._common import Memo
 
-__all__ = ["CycleView", "run_short_cycle", "cycle_widget", "DURATIONS", "PREFILTERS"]
+__all__ = ["CycleView", "CycleFigure", "run_short_cycle", "cycle_widget", "DURATIONS", "PREFILTERS"]
 
 DURATIONS = (120, 300)
 PREFILTERS = (1.45, 6.5)
@@ -100,6 +101,31 @@ def run_short_cycle(strategy: str = "one-shot", seed: int = 0, duration_s: int =
     return view
 
 
+def _stop_time(v: CycleView) -> float:
+    """The last second with a measured torque (where an early stop happened)."""
+    ok = np.flatnonzero(np.isfinite(v.torque_ftlb))
+    return float(v.time_s[ok[-1]]) if ok.size else 0.0
+
+
+def _texts(v: CycleView) -> tuple[str, str]:
+    """(title, why): the figure's title and, for a run that stopped early, why it stopped."""
+    it = v.items
+    txt = (f"torque: SE {it['torque_se']:.2f} ft-lb, m {it['torque_m']:.4f}, r² {it['torque_r2']:.4f}, "
+           f"b {it['torque_b']:.2f} | power SE {it['power_se']:.2f} BHP | {len(v.failed)} items outside Table 5.1")
+    why = ""
+    if not v.completed:
+        txt = f"run stopped early at {_stop_time(v):.0f} s: statistics not computed"
+        why = "\n".join(textwrap.wrap(f"Why: {v.stop_text}", 90))
+    title = (f"{v.strategy}, simulated test cell, seed {v.seed}, first {v.duration_s} s, prefilter "
+             f"{v.prefilter_rad_s:g} rad/s\n{txt}")
+    return title, why
+
+
+def _why_box(ax, why: str):
+    return ax.text(0.01, 0.04, why, transform=ax.transAxes, fontsize=8, color="C3", va="bottom",
+                   bbox=dict(boxstyle="round", fc="white", ec="C3", alpha=0.9))
+
+
 def _draw(v: CycleView):
     import matplotlib.pyplot as plt
     fig, (at, asp) = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
@@ -113,22 +139,73 @@ def _draw(v: CycleView):
     for a in (at, asp):
         a.grid(True, alpha=0.3)
         a.legend(fontsize=8, loc="upper right")
-    it = v.items
-    txt = (f"torque: SE {it['torque_se']:.2f} ft-lb, m {it['torque_m']:.4f}, r² {it['torque_r2']:.4f}, "
-           f"b {it['torque_b']:.2f} | power SE {it['power_se']:.2f} BHP | {len(v.failed)} items outside Table 5.1")
+    title, why = _texts(v)
     if not v.completed:
-        ok = np.flatnonzero(np.isfinite(v.torque_ftlb))
-        t_stop = float(v.time_s[ok[-1]]) if ok.size else 0.0
-        txt = f"run stopped early at {t_stop:.0f} s: statistics not computed"
         for a in (at, asp):
-            a.axvline(t_stop, color="C3", lw=1.2, ls="--")
-        at.text(0.01, 0.04, "\n".join(textwrap.wrap(f"Why: {v.stop_text}", 90)),
-                transform=at.transAxes, fontsize=8, color="C3", va="bottom",
-                bbox=dict(boxstyle="round", fc="white", ec="C3", alpha=0.9))
-    at.set_title(f"{v.strategy}, simulated test cell, seed {v.seed}, first {v.duration_s} s, prefilter "
-                 f"{v.prefilter_rad_s:g} rad/s\n{txt}", fontsize=9)
+            a.axvline(_stop_time(v), color="C3", lw=1.2, ls="--")
+        _why_box(at, why)
+    at.set_title(title, fontsize=9)
     fig.tight_layout()
     return fig
+
+
+class CycleFigure:
+    """The widget's two panels, built once and updated in place.
+
+    :meth:`update` replaces the data of the four traces, rescales the axes, moves the
+    stop marker and sets the title and the "Why:" box (shown only for a run that stopped
+    early); :meth:`png` renders with Agg (:mod:`tuken.widgets._common`).  It draws what
+    :func:`_draw` draws.
+    """
+
+    def __init__(self, dpi: float = 80):
+        from matplotlib.figure import Figure
+        self.fig = fig = Figure(figsize=(10, 5), dpi=dpi)
+        self.at, self.asp = at, asp = fig.subplots(2, 1, sharex=True)
+        self.ref_t = at.plot([], [], "k", lw=0.7, label="reference")[0]
+        self.meas_t = at.plot([], [], "C1", lw=0.7, label="measured")[0]
+        self.ref_s = asp.plot([], [], "k", lw=0.7, label="reference")[0]
+        self.meas_s = asp.plot([], [], "C0", lw=0.7, label="measured")[0]
+        at.set_ylabel("engine torque (ft-lb)")
+        asp.set_ylabel("speed (rpm)")
+        asp.set_xlabel("cycle time (s)")
+        self.stops = [a.axvline(0.0, color="C3", lw=1.2, ls="--", visible=False) for a in (at, asp)]
+        for a in (at, asp):
+            a.grid(True, alpha=0.3)
+            a.legend(fontsize=8, loc="upper right")
+        self.why = _why_box(at, "")
+        self.why.set_visible(False)
+        self.title = at.set_title(" \n ", fontsize=9)
+        fig.tight_layout()
+
+    def update(self, v: CycleView) -> None:
+        """Show ``v``."""
+        for line, y in ((self.ref_t, v.ref_torque_ftlb), (self.meas_t, v.torque_ftlb),
+                        (self.ref_s, v.ref_speed_rpm), (self.meas_s, v.speed_rpm)):
+            line.set_data(v.time_s, y)
+        for ax in (self.at, self.asp):
+            ax.relim()
+            ax.autoscale_view()
+        title, why = _texts(v)
+        for line in self.stops:
+            line.set_xdata([_stop_time(v)] * 2)
+            line.set_visible(not v.completed)
+        self.why.set_text(why)
+        self.why.set_visible(not v.completed)
+        self.title.set_text(title)
+
+    def png(self) -> bytes:
+        from tuken.widgets._common import png
+        return png(self.fig)
+
+
+def _run_undrawn(strategy, seed, duration_s, prefilter, config) -> CycleView:
+    return run_short_cycle(strategy, seed, duration_s, prefilter, draw=False, config=config)
+
+
+_RUNS = Memo(_run_undrawn, maxsize=128)
+"""The widget's runs per (strategy, seed, duration, prefilter, config): going back to a
+setting seen before answers at once."""
 
 
 def cycle_widget(strategy: str = "one-shot", seed: int = 0, duration_s: int = 200, prefilter: float = 1.45,
@@ -152,17 +229,30 @@ def cycle_widget(strategy: str = "one-shot", seed: int = 0, duration_s: int = 20
                                   style=style),
     )
 
+    figure = CycleFigure()
     calls = []
 
     def update(strategy, seed, duration_s, prefilter):
-        # the cycle takes seconds: say so at once, then replace the message by the figure (not on the
-        # first call, made while the cell runs: see tuken.widgets.ch4_parameter_estimation.noise_widget)
+        # a new setting runs the cell (up to a few seconds for gain scheduling, which first
+        # runs its band step tests): say so at once, then replace the message by the figure
+        # (not on the first call, made while the cell runs: see
+        # tuken.widgets.ch4_parameter_estimation.noise_widget)
         from IPython.display import clear_output
-        if calls:
-            print(f"running the first {duration_s} s of the cycle with {strategy}, seed {seed} ...",
-                  flush=True)
+
+        from tuken.widgets._common import show_png
+        key = (strategy, int(seed), int(duration_s), float(prefilter), config)
+        if calls and key not in _RUNS:
+            print(f"running the first {duration_s} s of the cycle with {strategy}, seed {seed} "
+                  "(step tests, design, then the cycle) ...", flush=True)
             clear_output(wait=True)
         calls.append(1)
-        return run_short_cycle(strategy, seed, duration_s, prefilter, draw=True, config=config)
+        _check(strategy, seed, duration_s, prefilter)
+        view = _RUNS(key)
+        figure.update(view)
+        show_png(figure.png())
+        return view
 
-    return W.interactive(update, **controls)
+    w = W.interactive(update, **controls)
+    w.figure = figure
+    return w
+

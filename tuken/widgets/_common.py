@@ -1,0 +1,60 @@
+"""What keeps the widgets fast: one figure redrawn with Agg, and a cache of their runs.
+
+The inline backend of a notebook re-creates a figure on every callback and renders it
+with a two-pass tight bounding box; that is most of a widget update.  The widgets here
+keep one :class:`matplotlib.figure.Figure`, change the data of its artists in place and
+render it with :func:`png`.  :class:`Memo` keeps the widgets' computations per setting,
+so a setting seen before answers at once and a callback can say when it must compute.
+"""
+from __future__ import annotations
+
+import io
+
+__all__ = ["Memo", "canvas", "png", "show_png"]
+
+
+def canvas(fig):
+    """The Agg canvas of ``fig`` (attached on first use)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    c = fig.canvas
+    return c if isinstance(c, FigureCanvasAgg) else FigureCanvasAgg(fig)
+
+
+def png(fig, draw: bool = True) -> bytes:
+    """``fig`` as PNG bytes at its own dpi (``draw=False``: encode what the canvas holds)."""
+    from PIL import Image
+    c = canvas(fig)
+    if draw:
+        c.draw()
+    buf = io.BytesIO()
+    Image.frombuffer("RGBA", c.get_width_height(), bytes(c.buffer_rgba()), "raw", "RGBA", 0,
+                     1).convert("RGB").save(buf, "png", compress_level=1)
+    return buf.getvalue()
+
+
+def show_png(data: bytes) -> None:
+    """Display PNG bytes in the current output (a widget's output area in a callback)."""
+    from IPython.display import Image, display
+    display(Image(data, format="png"))
+
+
+class Memo:
+    """A bounded cache of ``compute(*key)`` per ``key`` (oldest entries dropped first).
+
+    ``key in memo`` tells whether a call will compute; ``memo(key)`` returns the value,
+    computing it once.
+    """
+
+    def __init__(self, compute, maxsize: int = 256):
+        self.compute, self.maxsize, self._values = compute, int(maxsize), {}
+
+    def __contains__(self, key) -> bool:
+        return key in self._values
+
+    def __call__(self, key):
+        if key not in self._values:
+            value = self.compute(*key)
+            if len(self._values) >= self.maxsize:
+                self._values.pop(next(iter(self._values)))
+            self._values[key] = value
+        return self._values[key]
