@@ -222,13 +222,12 @@ def check_page(browser: str, page: Path, shots: Path, html_dir: Path) -> list[st
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    measure_only = "--measure-only" in argv
+    argv = [a for a in argv if a != "--measure-only"]
     html_dir = (Path(argv[0]) if argv else ROOT / "_build" / "html").resolve()
     if not (html_dir / "index.html").exists():
         print(f"book_check: {html_dir}/index.html not found; build the book first")
         return 1
-    measure_only = "--measure-only" in argv
-    argv = [a for a in argv if a != "--measure-only"]
-    html_dir = (Path(argv[0]) if argv else ROOT / "_build" / "html").resolve()
     browser = chromium()
     shots = html_dir.parent / "screenshots"
     shots.mkdir(exist_ok=True)

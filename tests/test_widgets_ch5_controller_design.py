@@ -156,3 +156,28 @@ def test_figure_updated_in_place_matches_a_full_redraw():
     b = np.asarray(Image.open(io.BytesIO(fresh.png())), float)
     assert a.shape == b.shape
     assert np.mean(np.abs(a - b) > 40) < 2e-3   # antialiasing of redrawn edges only
+
+
+def test_panels_redrawn_after_a_limit_change_match_a_full_redraw():
+    """A tau move that changes the limits of some panels redraws only those panels; the
+    image is the one a full redraw gives."""
+    import io
+
+    from PIL import Image
+
+    from tuken.widgets.ch5_controller_design import DesignFigure, _sweep
+    fast = DesignFigure()
+    for tau in (0.30, 0.60):
+        v = explore_design(draw=False, tau=tau, a_o=0.0)
+        fast.update(v, _sweep(v.plant, v.tau, v.integrator, v.cancel_zeros))
+        img_fast = fast.png()
+    assert fast.full is False and fast.stale and len(fast.stale) < 4   # some panels, not all
+    fresh = DesignFigure()
+    for tau in (0.30, 0.60):
+        v = explore_design(draw=False, tau=tau, a_o=0.0)
+        fresh.update(v, _sweep(v.plant, v.tau, v.integrator, v.cancel_zeros))
+    fresh.full = True
+    a = np.asarray(Image.open(io.BytesIO(img_fast)), float)
+    b = np.asarray(Image.open(io.BytesIO(fresh.png())), float)
+    assert a.shape == b.shape
+    assert np.mean(np.abs(a - b) > 40) < 2e-3

@@ -206,12 +206,15 @@ class DesignFigure:
     def update(self, v: DesignView, sweep) -> None:
         """Show ``v`` (and ``sweep``).
 
-        Sets ``self.full`` to whether the next :meth:`png` must redraw everything (new axis
-        limits) or only the data artists, over the kept image of axes, ticks and legends.
-        Axis limits change in steps (hysteresis on the step responses, decades on the
-        sweep, fixed steps in the z-plane), so most moves of any control redraw only data.
+        Sets ``self.full`` (the next :meth:`png` must draw everything: the first time) and
+        ``self.stale``, the panels whose axis limits changed, which :meth:`png` redraws;
+        everything else is the kept image of axes, ticks and legends, with only the data
+        drawn over it.  Axis limits change in steps (hysteresis on the step responses,
+        decades on the sweep, fixed steps in the z-plane), so most moves of any control
+        redraw only data, and the others one or two panels.
         """
         full = not self._laid_out
+        stale = set()
         for key in ("y", "u", "y_dist", "u_dist"):
             self.lines[key].set_data(v.t, getattr(v, key))
         for ax, key in ((self.ay, "y"), (self.au, "u")):
@@ -219,10 +222,10 @@ class DesignFigure:
                                None if full else ax.get_ylim())
             if lim is not None:
                 ax.set_ylim(*lim)
-                full = True
+                stale.add(ax)
             if not np.allclose(ax.get_xlim(), (float(v.t[0]), float(v.t[-1]))):
                 ax.set_xlim(float(v.t[0]), float(v.t[-1]))
-                full = True
+                stale.add(ax)
         rr = v.r_roots
         inside = np.abs(rr) < 1.0 + 1e-9
         self.r_in.set_data(rr[inside].real, rr[inside].imag)
@@ -232,17 +235,19 @@ class DesignFigure:
         if not np.isclose(self.az.get_xlim()[1], lim, rtol=1e-6):
             self.az.set_xlim(-lim, lim)
             self.az.set_ylim(-lim, lim)
-            full = True
+            stale.add(self.az)
         mr = np.maximum(sweep.max_r1_root, 1e-3)
         self.sweep_line.set_data(sweep.a_o, mr)
         decades = (10.0 ** np.floor(np.log10(min(1e-3, mr.min()) * 0.8)),
                    10.0 ** np.ceil(np.log10(max(10.0, mr.max()) * 1.5)))
-        full |= self._set_ylim(self.ao, decades)
+        if self._set_ylim(self.ao, decades):
+            stale.add(self.ao)
         self.mm_line.set_data(sweep.a_o, sweep.modulus_margin)
         top = max(1e-3, float(np.nanmax(sweep.modulus_margin))) * 1.1
         old = self.ao2.get_ylim()[1]
         if full or not (top <= old <= 2 * top):
-            full |= self._set_ylim(self.ao2, (0.0, top))
+            if self._set_ylim(self.ao2, (0.0, top)):
+                stale.add(self.ao)
         s = sweep.search_a_o if np.isfinite(sweep.search_a_o) else np.nan
         self.search.set_xdata([s, s])
         self._sweep = sweep
@@ -256,13 +261,41 @@ class DesignFigure:
             self.fig.tight_layout(rect=(0, 0, 1, 0.95))
             self._laid_out = True
         self.full = full
+        self.stale = stale
+
+    def _panels(self, ax):
+        return (self.ao, self.ao2) if ax is self.ao else (ax,)
+
+    def _redraw_panels(self, canvas, stale) -> None:
+        """Paint the area of each stale panel (with its ticks and labels) in the figure's
+        colour, draw the panel again (its static parts) and keep the new image."""
+        from matplotlib.patches import Rectangle
+        from matplotlib.transforms import Bbox
+        renderer = canvas.get_renderer()
+        for ax in (self.ay, self.au, self.az, self.ao):
+            if ax not in stale:
+                continue
+            axes = self._panels(ax)
+            new = self._box(ax, renderer)
+            box = Bbox.union([self._boxes.get(ax, new), new]).expanded(1.02, 1.04)
+            Rectangle(box.p0, box.width, box.height, transform=None, lw=0,
+                      facecolor=self.fig.get_facecolor()).draw(renderer)
+            for a in axes:
+                a.draw(renderer)
+            self._boxes[ax] = new
+        self._background = canvas.copy_from_bbox(self.fig.bbox)
+
+    def _box(self, ax, renderer):
+        """The area of a panel with its ticks and labels (both axes of the twin panel)."""
+        from matplotlib.transforms import Bbox
+        return Bbox.union([a.get_tightbbox(renderer) for a in self._panels(ax)])
 
     def png(self) -> bytes:
         """The figure as PNG bytes (Agg, at the figure's dpi).
 
         A full redraw draws the static parts once (axes, ticks, grids, legends) and keeps
-        that image; otherwise only the data artists and the title are drawn over the kept
-        image (blitting).
+        that image; otherwise the stale panels are painted over and redrawn into the kept
+        image, and the data artists, legends and title are drawn over it (blitting).
         """
         from tuken.widgets._common import canvas as agg_canvas
         from tuken.widgets._common import png
@@ -273,8 +306,13 @@ class DesignFigure:
                 art.set_animated(True)
             canvas.draw()
             self._background = canvas.copy_from_bbox(self.fig.bbox)
+            self._boxes = {ax: self._box(ax, canvas.get_renderer())
+                           for ax in (self.ay, self.au, self.az, self.ao)}
         else:
             canvas.restore_region(self._background)
+            stale = getattr(self, "stale", set())
+            if stale:
+                self._redraw_panels(canvas, stale)
         renderer = canvas.get_renderer()
         for art in dyn:
             art.draw(renderer)
