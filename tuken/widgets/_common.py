@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import io
 
-__all__ = ["Memo", "canvas", "png", "show_png"]
+__all__ = ["Memo", "canvas", "interactive_figure", "png", "show_png"]
 
 
 def canvas(fig):
@@ -58,3 +58,23 @@ class Memo:
                 self._values.pop(next(iter(self._values)))
             self._values[key] = value
         return self._values[key]
+
+
+def interactive_figure(update, figure, controls: dict):
+    """``ipywidgets.interactive`` whose callback returns ``update(**values)`` (a view) after
+    showing it with ``figure`` (``figure.update(view)``, then its PNG); the widget's
+    ``figure`` attribute is ``figure``."""
+    import functools
+
+    import ipywidgets as W
+
+    @functools.wraps(update)
+    def callback(**values):
+        view = update(**values)
+        figure.update(view)
+        show_png(figure.png())
+        return view
+
+    w = W.interactive(callback, **controls)
+    w.figure = figure
+    return w

@@ -8,8 +8,9 @@ identified discrete models against Eq 4.20, and the b1 estimates per seed agains
 
 :func:`explore_noise` does the work and returns a :class:`NoiseView` (a small frozen result
 that tests can check); :func:`noise_widget` wraps it in ``ipywidgets.interactive`` (the
-result is in ``widget.result`` and is not auto-displayed).  Both call ``plt.show()`` when
-they draw, as a widget callback must.
+result is in ``widget.result`` and is not auto-displayed).  ``explore_noise(draw=True)``
+calls ``plt.show()``, as a widget callback must; the widget keeps one :class:`NoiseFigure`,
+updated in place and shown as a PNG, and identifies each (NSR, N, seed) once.
 """
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ import numpy as np
 import scipy.signal
 
 from tuken.ident import table_4_2_experiment
-from tuken.widgets._common import Memo
+from tuken.widgets._common import Memo, interactive_figure
 
 __all__ = ["METHODS", "NoiseView", "NoiseFigure", "explore_noise", "noise_widget"]
 
@@ -117,24 +118,9 @@ def explore_noise(nsr_percent: float = 30.0, n_samples: int = 500, n_seeds: int 
 
 def _draw(v: NoiseView):
     import matplotlib.pyplot as plt
-    fig, (a0, a1) = plt.subplots(1, 2, figsize=(10, 3.6))
-    a0.plot(v.t, v.step_true, "k", lw=2, label="Eq 4.19 sampled (true)")
-    for i, m in enumerate(METHODS):
-        a0.plot(v.t, v.step[m], color=f"C{i}", ls=("-", ":", "--")[i], label=f"{m} (mean parameters)")
-        a1.plot(np.arange(len(v.seeds)) + 0.1 * i, 1e3 * v.estimates[m][:, 2], "o", color=f"C{i}", label=m)
-    a0.set_xlabel("time [s]")
-    a0.set_ylabel("unit step response")
-    a0.set_ylim(-0.2, 2.0)
-    a1.axhline(1e3 * TRUE[2], color="k", lw=1, label="true b1")
-    a1.set_yscale("log")
-    a1.set_xlabel("seed")
-    a1.set_ylabel("b1 [1e-3]")
-    for ax in (a0, a1):
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize="small")
-    fig.suptitle(_title(v), fontsize=10)
-    fig.tight_layout()
-    return fig
+    fig = NoiseFigure(plt.figure(figsize=(10, 3.8)))
+    fig.update(v)
+    return fig.fig
 
 
 class NoiseFigure:
@@ -145,10 +131,10 @@ class NoiseFigure:
     :mod:`tuken.widgets._common`).  It draws what :func:`_draw` draws.
     """
 
-    def __init__(self, dpi: float = 80):
+    def __init__(self, fig=None, dpi: float = 80):
         from matplotlib.figure import Figure
         from matplotlib.ticker import MaxNLocator
-        self.fig = fig = Figure(figsize=(10, 3.8), dpi=dpi)
+        self.fig = fig = Figure(figsize=(10, 3.8), dpi=dpi) if fig is None else fig
         self.a0, self.a1 = a0, a1 = fig.subplots(1, 2)
         t = 0.02 * np.arange(150)
         a0.plot(t, _step(TRUE), "k", lw=2, label="Eq 4.19 sampled (true)")
@@ -220,8 +206,6 @@ def noise_widget(nsr_percent: float = 30.0, n_samples: int = 500, n_seeds: int =
         # a long record takes a few tenths of a second per seed: say which seeds run, then
         # show the figure.  Not on the first call, made while the cell itself runs.
         from IPython.display import clear_output
-
-        from tuken.widgets._common import show_png
         progress = bool(calls)
         calls.append(1)
         todo = [s for s in range(int(n_seeds)) if _key(nsr_percent, n_samples, s) not in _RUNS]
@@ -232,11 +216,6 @@ def noise_widget(nsr_percent: float = 30.0, n_samples: int = 500, n_seeds: int =
             _experiment(float(nsr_percent), int(n_samples), s)
         if progress and todo:
             clear_output(wait=True)
-        view = explore_noise(nsr_percent, n_samples, n_seeds, draw=False)
-        figure.update(view)
-        show_png(figure.png())
-        return view
+        return explore_noise(nsr_percent, n_samples, n_seeds, draw=False)
 
-    w = W.interactive(update, **controls)
-    w.figure = figure
-    return w
+    return interactive_figure(update, figure, controls)

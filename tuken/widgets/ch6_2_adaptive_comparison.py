@@ -9,7 +9,12 @@ on the test).
 
 :func:`run_short_cycle` does the work and returns a :class:`CycleView` (small, frozen, testable);
 :func:`cycle_widget` wraps it in ``ipywidgets.interactive`` (result in ``widget.result``, not
-auto-displayed).  Drawing calls ``plt.show()``, as a widget callback must.
+auto-displayed).  The widget keeps one :class:`CycleFigure`, updated in place and shown as a
+PNG, and runs each setting once (a setting seen before answers at once; a new one first says
+what it runs).  A new setting costs what the run costs: a few tenths of a second for the
+one-shot and fixed controllers, about a second for the adaptive regulator and for gain
+scheduling, whose band step tests run first (``benchmarks/bench_widgets.py``).
+``run_short_cycle(draw=True)`` calls ``plt.show()``, as a widget callback must.
 """
 from __future__ import annotations
 
@@ -19,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tuken.strategies import STRATEGY_NAMES
-from tuken.widgets._common import Memo
+from tuken.widgets._common import Memo, interactive_figure
 
 __all__ = ["CycleView", "CycleFigure", "run_short_cycle", "cycle_widget", "DURATIONS", "PREFILTERS"]
 
@@ -128,25 +133,9 @@ def _why_box(ax, why: str):
 
 def _draw(v: CycleView):
     import matplotlib.pyplot as plt
-    fig, (at, asp) = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
-    at.plot(v.time_s, v.ref_torque_ftlb, "k", lw=0.7, label="reference")
-    at.plot(v.time_s, v.torque_ftlb, "C1", lw=0.7, label="measured")
-    at.set_ylabel("engine torque (ft-lb)")
-    asp.plot(v.time_s, v.ref_speed_rpm, "k", lw=0.7, label="reference")
-    asp.plot(v.time_s, v.speed_rpm, "C0", lw=0.7, label="measured")
-    asp.set_ylabel("speed (rpm)")
-    asp.set_xlabel("cycle time (s)")
-    for a in (at, asp):
-        a.grid(True, alpha=0.3)
-        a.legend(fontsize=8, loc="upper right")
-    title, why = _texts(v)
-    if not v.completed:
-        for a in (at, asp):
-            a.axvline(_stop_time(v), color="C3", lw=1.2, ls="--")
-        _why_box(at, why)
-    at.set_title(title, fontsize=9)
-    fig.tight_layout()
-    return fig
+    fig = CycleFigure(plt.figure(figsize=(10, 5)))
+    fig.update(v)
+    return fig.fig
 
 
 class CycleFigure:
@@ -158,9 +147,9 @@ class CycleFigure:
     :func:`_draw` draws.
     """
 
-    def __init__(self, dpi: float = 80):
+    def __init__(self, fig=None, dpi: float = 80):
         from matplotlib.figure import Figure
-        self.fig = fig = Figure(figsize=(10, 5), dpi=dpi)
+        self.fig = fig = Figure(figsize=(10, 5), dpi=dpi) if fig is None else fig
         self.at, self.asp = at, asp = fig.subplots(2, 1, sharex=True)
         self.ref_t = at.plot([], [], "k", lw=0.7, label="reference")[0]
         self.meas_t = at.plot([], [], "C1", lw=0.7, label="measured")[0]
@@ -238,8 +227,6 @@ def cycle_widget(strategy: str = "one-shot", seed: int = 0, duration_s: int = 20
         # (not on the first call, made while the cell runs: see
         # tuken.widgets.ch4_parameter_estimation.noise_widget)
         from IPython.display import clear_output
-
-        from tuken.widgets._common import show_png
         key = (strategy, int(seed), int(duration_s), float(prefilter), config)
         if calls and key not in _RUNS:
             print(f"running the first {duration_s} s of the cycle with {strategy}, seed {seed} "
@@ -247,12 +234,7 @@ def cycle_widget(strategy: str = "one-shot", seed: int = 0, duration_s: int = 20
             clear_output(wait=True)
         calls.append(1)
         _check(strategy, seed, duration_s, prefilter)
-        view = _RUNS(key)
-        figure.update(view)
-        show_png(figure.png())
-        return view
+        return _RUNS(key)
 
-    w = W.interactive(update, **controls)
-    w.figure = figure
-    return w
+    return interactive_figure(update, figure, controls)
 
