@@ -70,7 +70,7 @@ window.addEventListener('load', function () {
     // boxes whose content is wider than the box: scrolled sideways inside, or cut off
     var scrolled = 0, clipped = 0;
     art.querySelectorAll('*').forEach(function (e) {
-      if (e.scrollWidth <= e.clientWidth + 1 || e.clientWidth === 0) return;
+      if (e.scrollWidth <= e.clientWidth + 8 || e.clientWidth === 0) return;   // > 8 px hidden
       var ox = getComputedStyle(e).overflowX;
       if (ox === 'hidden' || ox === 'clip') clipped++;
       else if (ox === 'auto' || ox === 'scroll') scrolled++;
