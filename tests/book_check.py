@@ -17,10 +17,8 @@ For the index and every page in ``_toc.yml`` it loads the built HTML in Debian's
   before the next drawing cell, by a paragraph that starts ``Figure N``/``Fig N`` or
   ``Static stand-in N`` (images inside collapsed solutions are exempt).
 
-It prints, per page, the page height in px at both widths, the number of elements wider than
-the column, and the number of boxes whose content is wider than the box (tables and outputs
-that scroll sideways inside their box, or are cut off by it; reported, not failed).
-``--measure-only`` reports without failing.
+It prints, per page, the page height in px at both widths and the number of elements wider than
+the column (``--measure-only`` reports without failing).
 
 Screenshots are written to ``_build/screenshots/``.  Usage: ``python tests/book_check.py [_build/html]``.
 """
@@ -67,14 +65,6 @@ window.addEventListener('load', function () {
       }
       if (wide.length < 200) wide.push(e.tagName.toLowerCase() + '.' + (e.className || '').toString().split(' ')[0] + ' +' + Math.round(r.right - colRight) + 'px');
     });
-    // boxes whose content is wider than the box: scrolled sideways inside, or cut off
-    var scrolled = 0, clipped = 0;
-    art.querySelectorAll('*').forEach(function (e) {
-      if (e.scrollWidth <= e.clientWidth + 8 || e.clientWidth === 0) return;   // > 8 px hidden
-      var ox = getComputedStyle(e).overflowX;
-      if (ox === 'hidden' || ox === 'clip') clipped++;
-      else if (ox === 'auto' || ox === 'scroll') scrolled++;
-    });
     var nocap = [];
     art.querySelectorAll('.cell_output img').forEach(function (im) {
       if (im.closest('details') || im.closest('.dropdown')) return;
@@ -94,7 +84,7 @@ window.addEventListener('load', function () {
     out.id = 'tuken-probe';
     out.textContent = JSON.stringify({broken: bad, text: clone.innerText || clone.textContent,
       full: full.innerText || full.textContent, wide: wide, nocap: nocap,
-      height: document.documentElement.scrollHeight, scrolled: scrolled, clipped: clipped,
+      height: document.documentElement.scrollHeight,
       pagewide: document.documentElement.scrollWidth > window.innerWidth + 1});
     document.body.appendChild(out);
   }, 8000);
@@ -199,8 +189,7 @@ def check_page(browser: str, page: Path, shots: Path, html_dir: Path) -> list[st
         problems.append("the page did not finish loading (probe missing)")
         return problems
     name = page.relative_to(html_dir).with_suffix("").as_posix()
-    MEASURES[name] = (data["height"], len(data["wide"]), phone["height"], len(phone["wide"]),
-                      data["scrolled"] + data["clipped"], phone["scrolled"] + phone["clipped"])
+    MEASURES[name] = (data["height"], len(data["wide"]), phone["height"], len(phone["wide"]))
     visible = data["text"]
     for label, d in (("1280 px", data), ("420 px", phone)):
         if d["wide"]:
@@ -233,12 +222,13 @@ def check_page(browser: str, page: Path, shots: Path, html_dir: Path) -> list[st
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    measure_only = "--measure-only" in argv
-    argv = [a for a in argv if a != "--measure-only"]
     html_dir = (Path(argv[0]) if argv else ROOT / "_build" / "html").resolve()
     if not (html_dir / "index.html").exists():
         print(f"book_check: {html_dir}/index.html not found; build the book first")
         return 1
+    measure_only = "--measure-only" in argv
+    argv = [a for a in argv if a != "--measure-only"]
+    html_dir = (Path(argv[0]) if argv else ROOT / "_build" / "html").resolve()
     browser = chromium()
     shots = html_dir.parent / "screenshots"
     shots.mkdir(exist_ok=True)
@@ -255,10 +245,9 @@ def main(argv=None) -> int:
         for p in problems:
             print(f"       {p}")
         failed += bool(problems)
-    print("page height [px], elements wider than the column, and boxes whose content is wider "
-          "than the box (scrolled sideways inside or cut off), at 1280 px | 420 px:")
-    for name, (h, w, hp, wp, b, bp) in MEASURES.items():
-        print(f"  {name:45s} {h:8d} {w:4d} {b:4d} | {hp:8d} {wp:4d} {bp:4d}")
+    print("page height [px] and elements wider than the column, at 1280 px | 420 px:")
+    for name, (h, w, hp, wp) in MEASURES.items():
+        print(f"  {name:45s} {h:8d} {w:4d} | {hp:8d} {wp:4d}")
     print(f"book_check: {len(pages) - failed} pages ok, {failed} with problems; screenshots in {shots}")
     return 0 if measure_only else (1 if failed else 0)
 
