@@ -131,9 +131,10 @@ class DesignFigure:
     """The four panels of the design explorer, built once and updated in place.
 
     :meth:`update` changes only the data of the existing artists (step responses, roots of
-    R, the sweep curves and the two a_o markers) and the title; :meth:`png` renders the
-    figure with Agg, without the two-pass tight bounding box of the inline backend.  This is
-    what keeps one slider move of the widget well under 0.3 s.
+    R, the sweep curves and the two a_o markers), the title and, in steps, the axis limits;
+    :meth:`png` renders the figure with Agg, without the two-pass tight bounding box of the
+    inline backend, and redraws only the data artists when no limit changed.  This is what
+    keeps one move of any control of the widget under 0.3 s.
     """
 
     def __init__(self, fig=None, dpi: float = 80):
@@ -178,41 +179,53 @@ class DesignFigure:
         self._laid_out = False
 
     def _dynamic(self):
-        return (self.lines["y_dist"], self.lines["u_dist"], self.r_in, self.r_out, self.chosen,
-                self.title)
+        # drawn in this order over the kept image: data, then the legends (so that no
+        # line runs over a legend box), then the title
+        return (*self.lines.values(), self.r_in, self.r_out, self.sweep_line, self.mm_line,
+                self.chosen, self.search,
+                *(ax.get_legend() for ax in (self.ay, self.au, self.az, self.ao)), self.title)
 
     @staticmethod
     def _limits(values, old, pad=0.06):
         """New y-limits for ``values``, or None when ``old`` still fits them well (the data
-        inside, and spanning at least a third of the range)."""
+        inside, and spanning at least a quarter of the range)."""
         lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
         span = max(hi - lo, 1e-9)
         if old is not None and old[0] <= lo and hi <= old[1] and span >= (old[1] - old[0]) / 4:
             return None
         return lo - pad * span, hi + pad * span
 
-    def update(self, v: DesignView, sweep) -> None:
-        """Show ``v`` (and ``sweep``, redrawn only when it is a different sweep).
+    @staticmethod
+    def _set_ylim(ax, lim) -> bool:
+        """Set ``lim`` on ``ax`` if it differs; True when it did (a full redraw is needed)."""
+        if np.allclose(ax.get_ylim(), lim, rtol=1e-9):
+            return False
+        ax.set_ylim(*lim)
+        return True
 
-        Sets ``self.full`` to whether the next :meth:`png` must redraw everything (new axis
-        limits, a new sweep) or only the artists that a move of ``a_o`` changes.
+    def update(self, v: DesignView, sweep) -> None:
+        """Show ``v`` (and ``sweep``).
+
+        Sets ``self.full`` (the next :meth:`png` must draw everything: the first time) and
+        ``self.stale``, the panels whose axis limits changed, which :meth:`png` redraws;
+        everything else is the kept image of axes, ticks and legends, with only the data
+        drawn over it.  Axis limits change in steps (hysteresis on the step responses,
+        decades on the sweep, fixed steps in the z-plane), so most moves of any control
+        redraw only data, and the others one or two panels.
         """
         full = not self._laid_out
+        stale = set()
         for key in ("y", "u", "y_dist", "u_dist"):
-            line = self.lines[key]
-            new = getattr(v, key)
-            if key in ("y", "u"):
-                old_x, old_y = line.get_data()
-                if len(old_y) != len(new) or not np.allclose(old_y, new, rtol=1e-6, atol=1e-9):
-                    full = True
-            line.set_data(v.t, new)
+            self.lines[key].set_data(v.t, getattr(v, key))
         for ax, key in ((self.ay, "y"), (self.au, "u")):
             lim = self._limits(np.concatenate([getattr(v, key), getattr(v, key + "_dist")]),
                                None if full else ax.get_ylim())
             if lim is not None:
                 ax.set_ylim(*lim)
+                stale.add(ax)
+            if not np.allclose(ax.get_xlim(), (float(v.t[0]), float(v.t[-1]))):
                 ax.set_xlim(float(v.t[0]), float(v.t[-1]))
-                full = True
+                stale.add(ax)
         rr = v.r_roots
         inside = np.abs(rr) < 1.0 + 1e-9
         self.r_in.set_data(rr[inside].real, rr[inside].imag)
@@ -222,17 +235,22 @@ class DesignFigure:
         if not np.isclose(self.az.get_xlim()[1], lim, rtol=1e-6):
             self.az.set_xlim(-lim, lim)
             self.az.set_ylim(-lim, lim)
-            full = True
-        if sweep is not self._sweep:
-            mr = np.maximum(sweep.max_r1_root, 1e-3)
-            self.sweep_line.set_data(sweep.a_o, mr)
-            self.ao.set_ylim(min(1e-3, mr.min()) * 0.8, max(10.0, mr.max()) * 1.5)
-            self.mm_line.set_data(sweep.a_o, sweep.modulus_margin)
-            self.ao2.set_ylim(0, max(1e-3, float(np.nanmax(sweep.modulus_margin))) * 1.1)
-            s = sweep.search_a_o if np.isfinite(sweep.search_a_o) else np.nan
-            self.search.set_xdata([s, s])
-            self._sweep = sweep
-            full = True
+            stale.add(self.az)
+        mr = np.maximum(sweep.max_r1_root, 1e-3)
+        self.sweep_line.set_data(sweep.a_o, mr)
+        decades = (10.0 ** np.floor(np.log10(min(1e-3, mr.min()) * 0.8)),
+                   10.0 ** np.ceil(np.log10(max(10.0, mr.max()) * 1.5)))
+        if self._set_ylim(self.ao, decades):
+            stale.add(self.ao)
+        self.mm_line.set_data(sweep.a_o, sweep.modulus_margin)
+        top = max(1e-3, float(np.nanmax(sweep.modulus_margin))) * 1.1
+        old = self.ao2.get_ylim()[1]
+        if full or not (top <= old <= 2 * top):
+            if self._set_ylim(self.ao2, (0.0, top)):
+                stale.add(self.ao)
+        s = sweep.search_a_o if np.isfinite(sweep.search_a_o) else np.nan
+        self.search.set_xdata([s, s])
+        self._sweep = sweep
         self.chosen.set_xdata([v.a_o, v.a_o])
         state = "implementable" if v.implementable else "NOT implementable (unstable R)"
         search = f"{v.search_a_o:.2f}" if np.isfinite(v.search_a_o) else "fails"
@@ -243,36 +261,62 @@ class DesignFigure:
             self.fig.tight_layout(rect=(0, 0, 1, 0.95))
             self._laid_out = True
         self.full = full
+        self.stale = stale
+
+    def _panels(self, ax):
+        return (self.ao, self.ao2) if ax is self.ao else (ax,)
+
+    def _redraw_panels(self, canvas, stale) -> None:
+        """Paint the area of each stale panel (with its ticks and labels) in the figure's
+        colour, draw the panel again (its static parts) and keep the new image."""
+        from matplotlib.patches import Rectangle
+        from matplotlib.transforms import Bbox
+        renderer = canvas.get_renderer()
+        for ax in (self.ay, self.au, self.az, self.ao):
+            if ax not in stale:
+                continue
+            axes = self._panels(ax)
+            new = self._box(ax, renderer)
+            box = Bbox.union([self._boxes.get(ax, new), new]).expanded(1.02, 1.04)
+            Rectangle(box.p0, box.width, box.height, transform=None, lw=0,
+                      facecolor=self.fig.get_facecolor()).draw(renderer)
+            for a in axes:
+                a.draw(renderer)
+            self._boxes[ax] = new
+        self._background = canvas.copy_from_bbox(self.fig.bbox)
+
+    def _box(self, ax, renderer):
+        """The area of a panel with its ticks and labels (both axes of the twin panel)."""
+        from matplotlib.transforms import Bbox
+        return Bbox.union([a.get_tightbbox(renderer) for a in self._panels(ax)])
 
     def png(self) -> bytes:
         """The figure as PNG bytes (Agg, at the figure's dpi).
 
-        A full redraw draws the static parts once (axes, ticks, legends, the reference
-        step and the sweep) and keeps that image; otherwise only the artists a move of
-        ``a_o`` changes are drawn over the kept image (blitting).
+        A full redraw draws the static parts once (axes, ticks, grids, legends) and keeps
+        that image; otherwise the stale panels are painted over and redrawn into the kept
+        image, and the data artists, legends and title are drawn over it (blitting).
         """
-        import io
-
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from PIL import Image as PILImage
-        canvas = self.fig.canvas
-        if not isinstance(canvas, FigureCanvasAgg):
-            canvas = FigureCanvasAgg(self.fig)
+        from tuken.widgets._common import canvas as agg_canvas
+        from tuken.widgets._common import png
+        canvas = agg_canvas(self.fig)
         dyn = self._dynamic()
         if getattr(self, "full", True) or getattr(self, "_background", None) is None:
             for art in dyn:
                 art.set_animated(True)
             canvas.draw()
             self._background = canvas.copy_from_bbox(self.fig.bbox)
+            self._boxes = {ax: self._box(ax, canvas.get_renderer())
+                           for ax in (self.ay, self.au, self.az, self.ao)}
         else:
             canvas.restore_region(self._background)
+            stale = getattr(self, "stale", set())
+            if stale:
+                self._redraw_panels(canvas, stale)
         renderer = canvas.get_renderer()
         for art in dyn:
             art.draw(renderer)
-        buf = io.BytesIO()
-        PILImage.frombuffer("RGBA", canvas.get_width_height(), bytes(canvas.buffer_rgba()),
-                            "raw", "RGBA", 0, 1).convert("RGB").save(buf, "png", compress_level=1)
-        return buf.getvalue()
+        return png(self.fig, draw=False)
 
 
 def design_widget(plant: str = "Eq 6.10 (3rd order)", tau: float = 0.30, a_o: float = 0.0,
@@ -298,10 +342,12 @@ def design_widget(plant: str = "Eq 6.10 (3rd order)", tau: float = 0.30, a_o: fl
     figure = DesignFigure()
 
     def update(plant, tau, a_o, integrator, cancel_zeros):
-        from IPython.display import Image, display
+        from tuken.widgets._common import show_png
         view = explore_design(plant, tau, a_o, integrator, cancel_zeros, draw=False)
         figure.update(view, _sweep(plant, view.tau, view.integrator, view.cancel_zeros))
-        display(Image(figure.png(), format="png"))
+        show_png(figure.png())
         return view
 
-    return W.interactive(update, **controls)
+    w = W.interactive(update, **controls)
+    w.figure = figure
+    return w
