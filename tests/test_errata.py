@@ -294,7 +294,13 @@ def test_chapter_6_tables(ev):
     derived = {r.item: r for r in ev["E6.7"] if r.status == "not reproduced"}
     assert derived["2000-2200 rpm: omega_n"].computed == pytest.approx(2.4474, abs=1e-4)
     assert derived["1400-1600 rpm: K"].computed == pytest.approx(0.7765, abs=1e-4)
-    assert len(derived) == 3
+    # Table 6.10, 1600-1800 rpm: K 1.30 and omega_n 2.051 are each within the reach of Table 6.8's
+    # rounding, but no single a2 gives both (K needs a2 >= 4.2108, omega_n a2 <= 4.2086): judged jointly
+    joint = [r for r in ev["E6.7"] if "not reachable together" in r.reason]
+    assert sorted((r.source, r.item) for r in joint) == [("Table 6.10", "1600-1800 rpm: K"),
+                                                        ("Table 6.10", "1600-1800 rpm: omega_n")]
+    assert sum(r.status == "not reproduced" for r in ev["E6.7"]) == 5
+    assert ev["E6.7"].counts() == {"reproduced": 16, "consistent": 9, "not reproduced": 5, "by construction": 0}
     means = ev["E6.8"]
     assert means.counts() == {"reproduced": 3, "consistent": 0, "not reproduced": 21, "by construction": 0}
     se = [r for r in means if r.source == "Table 6.5" and r.item == "mean torque SE vs Table B.4"][0]

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -169,9 +169,30 @@ def evidence_roots_tables() -> ComparisonTable:
                            note="complex pairs are listed once (upper half plane), by real and imaginary part")
 
 
+def _jointly_reachable(a1: float, a2: float, b2: float, printed: dict, names) -> bool:
+    """Whether one (a1, a2, b2) inside the printed rounding of a Table 6.8/6.9 row gives the printed
+    derived values ``names`` (of K, xi, omega_n) of Table 6.10/6.11 to their printed digits at once.
+
+    The three come from one a2, so they are judged jointly (the scorecard's rule for *consistent*):
+    a grid of 2001 values over a2's rounding interval, and for each the intervals of a1 and b2."""
+    for x2 in np.linspace(a2 - _hu(a2), a2 + _hu(a2), 2001):
+        w, k, z = printed["omega_n"], printed["K"], printed["xi"]
+        ok = {"omega_n": abs(math.sqrt(x2) - w) <= _hu(w),
+              "K": (b2 - _hu(b2)) / x2 <= k + _hu(k) and (b2 + _hu(b2)) / x2 >= k - _hu(k),
+              "xi": ((a1 - _hu(a1)) / (2 * math.sqrt(x2)) <= z + _hu(z)
+                     and (a1 + _hu(a1)) / (2 * math.sqrt(x2)) >= z - _hu(z))}
+        if all(ok[n] for n in names):
+            return True
+    return False
+
+
 @evidence_for("E6.7", table="errata-table6.10-6.11-derived")
 def evidence_table_6_10_6_11() -> ComparisonTable:
-    """Tables 6.10/6.11: K = b2/a2, xi = a1/(2 sqrt a2), wn = sqrt a2 from Tables 6.8/6.9 (text l. 1314)."""
+    """Tables 6.10/6.11: K = b2/a2, xi = a1/(2 sqrt a2), wn = sqrt a2 from Tables 6.8/6.9 (text l. 1314).
+
+    A row is *consistent* when the rounding of its inputs reaches it, judged jointly per band: when
+    no single (a1, a2, b2) inside the rounding gives the band's three printed values together
+    (:func:`_jointly_reachable`), its rows that only the reach would accept are not reproduced."""
     rows = []
     for derived_id, model_id in (("6.10", "6.8"), ("6.11", "6.9")):
         for m, d in zip(ref.load(model_id).as_dicts(), ref.load(derived_id).as_dicts()):
@@ -180,10 +201,17 @@ def evidence_table_6_10_6_11() -> ComparisonTable:
             tol = {"K": _hu(b2) / a2 + b2 * _hu(a2) / a2 ** 2,
                    "xi": _hu(a1) / (2 * math.sqrt(a2)) + a1 * _hu(a2) / (4 * a2 ** 1.5),
                    "omega_n": _hu(a2) / (2 * math.sqrt(a2))}
-            for name in ("K", "xi", "omega_n"):
-                rows.append(Comparison(f"Table {derived_id}", f"{d['speed_low']}-{d['speed_high']} rpm: {name}",
-                                       d[name], comp[name], tol[name] + _hu(d[name]),
-                                       reason=f"from Table {model_id}; tolerance = rounding of inputs and output"))
+            band = [Comparison(f"Table {derived_id}", f"{d['speed_low']}-{d['speed_high']} rpm: {name}",
+                               d[name], comp[name], tol[name] + _hu(d[name]),
+                               reason=f"from Table {model_id}; tolerance = rounding of inputs and output")
+                    for name in ("K", "xi", "omega_n")]
+            # the items the reach accepts one by one must also be reachable together
+            reached = [n for n, r in zip(("K", "xi", "omega_n"), band) if r.status != "not reproduced"]
+            if not _jointly_reachable(a1, a2, b2, d, reached):
+                band = [replace(r, reach=0.0, reason=r.reason + "; " + ", ".join(reached) + " of this band are "
+                                "not reachable together from one set of inputs inside their rounding, so the "
+                                "reach does not count") if r.status == "consistent" else r for r in band]
+            rows += band
     return ComparisonTable("Tables 6.10-6.11 recomputed from Tables 6.8-6.9", tuple(rows))
 
 
