@@ -219,6 +219,23 @@ def test_chapter_3(ev):
     t = ev["E3.1"]
     bad = {r.item.split(":")[0]: r.computed for r in t if r.status == "not reproduced"}
     assert set(bad) == {"maximum_torque (engine)", "maximum_thrust (actuator)", "total_displacement (engine)"}
+    # every row pinned, and each bound checked against the earlier max(half unit, 0.15 %) one:
+    # reproduced needs the half SI unit (never wider than before); consistent needs the reach
+    # hu(English) * f + hu(SI) (see the comment in tuken/reproduce/errata/ch3.py)
+    R, P, N = "reproduced", "consistent", "not reproduced"
+    want = {"bore (engine)": P, "stroke (engine)": R, "total_displacement (engine)": N,
+            "maximum_torque (engine)": N, "maximum_power (engine)": R,
+            "maximum_absorbed_power (dynamometer)": P, "maximum_delivered_power (dynamometer)": R,
+            "maximum_thrust (actuator)": N, "maximum_linear_velocity (actuator)": R, "stroke (actuator)": R}
+    assert {r.item.split(":")[0]: r.status for r in t} == want
+    for r in t:
+        hu_si = float(r.printed.half_unit)
+        old = max(hu_si, 0.0015 * abs(r.computed))
+        assert r.abs_tolerance == pytest.approx(hu_si) and r.abs_tolerance <= old
+        if r.status == R:
+            assert abs(r.deviation) <= hu_si
+        if r.consistent_bound > 5 * old:    # the rows whose second band widened: exact conversions
+            assert r.status == R and abs(r.deviation) < 1e-9, r.item
     assert bad["maximum_thrust (actuator)"] == pytest.approx(56.70, abs=0.01)
     torque = [r for r in t if r.item.startswith("maximum_torque")][0]
     assert torque.computed == pytest.approx(311.84, abs=0.01) and torque.printed == 310.5

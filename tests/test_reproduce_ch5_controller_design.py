@@ -183,5 +183,14 @@ def test_misprint_6_13_would_be_partly_with_461_6():
 def test_unstable_root_and_search_end_from_stated_plant():
     c = ch5.computed()
     assert c["6.12 root"] < -1.0                    # outside the unit circle, as the text says
+    # erratum E6.4's number, at the tolerance its test had before it moved into the Ch 5 notebook
+    # (abs 0.02; the notebook's round(.., 1) == -20.4 allows +-0.05): tuken's design for the stated
+    # Eq 6.10 plant, tau 0.30 s, observer at the origin
+    assert c["6.12 root"] == pytest.approx(-20.38, abs=0.02)
+    from tuken.design import pole_placement
+    from tuken.design.dissertation import PLANT_6_10
+    d = pole_placement(*PLANT_6_10, 0.2, tau=0.30, observer=0.0)
+    poles = d.report.controller_poles
+    assert float(np.real(poles[np.argmax(np.abs(poles))])) == pytest.approx(c["6.12 root"], abs=1e-9)
     assert math.isclose(c["6.15 a_o"], 0.46, abs_tol=1e-9)
     assert np.all(np.abs(np.roots(c["6.15"])) <= 1.0 + 1e-9)

@@ -139,7 +139,7 @@ EXPECTED = {
         'speed-torque model 6: zero -19.05 (real part)': N,
     },
     'table6.1-6.3-selection': {
-        'throttle-torque: model selected by the smallest SSE (footnote c)': P,
+        'throttle-torque: model selected by the smallest SSE (footnote c)': N,   # model 6, printed 5
         "throttle-torque: SSE of model 1 / SSE of model 2 (first order 'not suitable')": N,
         'speed-torque: model selected by the smallest SSE (footnote c)': R,
         "speed-torque: SSE of model 1 / SSE of model 2 (first order 'not suitable')": N,
@@ -356,7 +356,7 @@ def test_statuses(tables, name):
     assert_statuses(t, EXPECTED[name])
     for r in t:
         assert r.printed is not None and r.computed is not None
-        assert r.abs_tolerance > 0 or r.kind == "campaign"
+        assert r.abs_tolerance > 0 or r.kind == "campaign" or r.categorical
         assert r.reason
 
 
@@ -364,8 +364,20 @@ def test_totals(tables):
     """Totals over the rows whose status is not borderline; the borderline row counts as one of two."""
     rows = [r for t in tables.values() for r in t]
     tot = {s: sum(1 for r in rows if r.status == s and not r.borderline) for s in (R, P, N)}
-    assert tot == {R: 68, P: 40, N: 176}
+    assert tot == {R: 68, P: 39, N: 177}
     assert sum(r.borderline for r in rows) == 1
+
+
+def test_a_model_number_is_categorical(tables):
+    """Footnote c's selected model is a name, not a magnitude: model 6 against a printed 5 is not
+    reproduced (the cell rule's "consistent within twice half a model" would call it consistent)."""
+    rows = [r for r in tables["table6.1-6.3-selection"] if "model selected" in r.item]
+    assert len(rows) == 2
+    for r in rows:
+        assert r.categorical and r.consistent_bound is None and not r.borderline
+        assert r.status == (R if r.computed == r.printed else N)
+    throttle = rows[0]
+    assert throttle.printed == 5 and throttle.computed == 6 and throttle.status == N
 
 
 def test_idle_records_are_the_one_shot_runs_records():

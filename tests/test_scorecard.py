@@ -46,6 +46,40 @@ def test_recomputed_rule_half_unit_then_reach():
         Comparison("x", "a", 1, 1, kind="guess")
 
 
+def test_relative_tolerance_is_a_fraction_of_the_printed_magnitude():
+    # 10 % of |2.0| = 0.2: 2.15 passes relatively, not as an absolute 0.1
+    row = Comparison("x", "a", 2.0, 2.15, 0.1, relative=True)
+    assert row.stated_tolerance == pytest.approx(0.2) and row.abs_tolerance == pytest.approx(0.2)
+    assert row.status == "reproduced"
+    assert Comparison("x", "a", 2.0, 2.15, 0.1).status == "not reproduced"
+    assert Comparison("x", "a", 2.0, 2.25, 0.1, relative=True).status == "not reproduced"
+    # the magnitude, not the signed value: a negative printed value keeps a positive tolerance
+    assert Comparison("x", "a", -2.0, -2.15, 0.1, relative=True).status == "reproduced"
+    assert Comparison("x", "a", -2.0, -2.25, 0.1, relative=True).status == "not reproduced"
+    # a printed number: reproduced stays within half its last unit, the relative tolerance is the reach
+    pn = Comparison("x", "a", P("2.0"), 2.15, 0.1, relative=True)
+    assert pn.abs_tolerance == pytest.approx(0.05) and pn.consistent_bound == pytest.approx(0.2)
+    assert pn.status == "consistent"
+    # a cell row (the SSE-ratio rows of Tables 6.1/6.3): 50 % of 10, consistent within twice
+    cell = dict(kind="cell", relative=True)
+    assert Comparison("x", "a", 10.0, 14.0, 0.5, **cell).status == "reproduced"
+    assert Comparison("x", "a", 10.0, 5.5, 0.5, **cell).status == "reproduced"
+    assert Comparison("x", "a", 10.0, 4.0, 0.5, **cell).status == "not reproduced"   # beyond the cap of 5
+    assert Comparison("x", "a", 10.0, 2.0, 0.3, **cell).status == "not reproduced"
+    assert Comparison("x", "a", 10.0, 14.0, 0.3, **cell).status == "consistent"
+
+
+def test_categorical_rows_need_an_exact_match():
+    # a selected model number: 6 against a printed 5 is not "consistent", whatever the tolerance says
+    assert Comparison("T", "model", 5, 6, 0.5, kind="cell").status == "consistent"
+    for kind in ("cell", "recomputed"):
+        six = Comparison("T", "model", 5, 6.0, 0.5, kind=kind, categorical=True)
+        assert six.status == "not reproduced" and six.consistent_bound is None and not six.borderline
+        assert Comparison("T", "model", 5, 5.0, 0.0, kind=kind, categorical=True).status == "reproduced"
+    back = Comparison.from_json(json.loads(json.dumps(six.to_json())))
+    assert back.categorical and back.status == "not reproduced"
+
+
 def test_by_construction_is_never_reproduced():
     row = Comparison("x", "a", 1.0, 1.0, 0.1, by_construction=True)
     assert row.status == "by construction"

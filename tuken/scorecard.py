@@ -29,6 +29,10 @@ One scoring rule per kind of evidence (:data:`RULES`, shown on the scorecard pag
     dissertation's own test-to-test scatter (Appendix B) or the stated band; *consistent* within
     twice that.
 
+A *categorical* row (``categorical=True``: a selected model number, a significant/not significant
+verdict) has no distance between its values: *reproduced* on an exact match, otherwise *not
+reproduced*, whatever its kind.  Counts (valid tests of ten) are numbers, not categories.
+
 No tolerance (nor reach) may exceed half of the printed magnitude (:func:`tolerance_cap`; the test
 suite checks every row).  Rows that cannot fail -- calibration targets of the cell, constants
 copied from a listing, identities built into a design, the file format -- carry
@@ -71,7 +75,8 @@ RULES = {
                 "reproduced = p < 0.05 and |d| >= 0.8; otherwise consistent. Standard deviations: F test, "
                 "reproduced p >= 0.05, not reproduced p < 0.01",
     "cell": "one simulated test against one printed test: reproduced = within the dissertation's own "
-            "test-to-test scatter (or the stated band); consistent = within twice; otherwise not reproduced",
+            "test-to-test scatter (or the stated band); consistent = within twice; otherwise not reproduced. "
+            "Categorical outcomes (a selected model, a significance verdict): exact match or not reproduced",
 }
 
 #: the two totals of the scorecard and the kinds each one counts
@@ -171,7 +176,8 @@ class Comparison:
     ``printed_sd``/``computed_sd``/``n_printed``/``n_computed`` are the campaign statistics
     (``campaign`` rows; ``statistic="sd"`` scores a standard deviation).  ``borderline`` names why
     a status is known to sit on its boundary (for example: flips with the BLAS kernel) and
-    ``alt_status`` the status on the other side.
+    ``alt_status`` the status on the other side.  ``categorical`` marks an outcome without a
+    distance (a model number, a yes/no verdict): exact match or *not reproduced*, never *consistent*.
     """
 
     source: str            # "Table 6.1", "Eq 5.23", "Section 5.1"
@@ -193,6 +199,7 @@ class Comparison:
     statistic: str = "mean"
     borderline_reason: str = ""
     alt_status: str | None = None
+    categorical: bool = False
 
     def __post_init__(self):
         if self.fixed_status is not None and self.fixed_status not in STATUSES:
@@ -227,6 +234,8 @@ class Comparison:
     @property
     def abs_tolerance(self) -> float:
         """The bound for *reproduced* (absolute): for ``recomputed`` rows at most half a printed unit."""
+        if self.categorical:
+            return 0.0
         tol = self.stated_tolerance
         if self.kind == "recomputed":
             hu = _half_unit(self.printed)
@@ -239,6 +248,8 @@ class Comparison:
     @property
     def consistent_bound(self) -> float | None:
         """The bound for *consistent* (absolute), or None if the rule has none."""
+        if self.categorical:
+            return None
         if self.kind == "recomputed":
             reach = self.reach
             if reach is None and self.stated_tolerance > self.abs_tolerance:
@@ -291,6 +302,8 @@ class Comparison:
         d = self.deviation
         if d is None or not math.isfinite(d):
             return "not reproduced"
+        if self.categorical:
+            return "reproduced" if d == 0 else "not reproduced"
         if self.kind == "campaign":
             return self._campaign_status()
         if abs(d) <= self.abs_tolerance * (1 + 1e-12) + 1e-15:
@@ -308,6 +321,8 @@ class Comparison:
         d = self.deviation
         if self.by_construction or self.fixed_status is not None or d is None or not math.isfinite(d):
             return False
+        if self.categorical:
+            return False                  # an exact match has no boundary to sit near
         if self.kind == "campaign":
             return False
         p, c = float(self.printed), float(self.computed)

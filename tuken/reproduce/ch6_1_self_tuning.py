@@ -416,8 +416,10 @@ def selected_models() -> ComparisonTable:
     for tab, attr, name in (("6.1", "ident_throttle", "throttle-torque"), ("6.3", "ident_speed", "speed-torque")):
         res = getattr(t, attr)
         sel = res.best.model if res.best is not None else math.nan
+        # a model number names a structure: model 6 is no nearer to model 5 than model 1 is, so the
+        # row is categorical (exact match or not reproduced), not a number scored with a reach
         rows.append(Comparison(f"Table {tab}", f"{name}: model selected by the smallest SSE (footnote c)", 5,
-                               float(sel), 0.5,
+                               float(sel), 0.0, categorical=True,
                                reason="parest's smallest-SSE rule over models 1-6 on the cell's seed-0 record; "
                                       "the strategies use model 2 (finding S11)"))
         c1, c2 = res.candidate(1), res.candidate(2)
@@ -426,7 +428,7 @@ def selected_models() -> ComparisonTable:
                                "suitable')", p[0]["SSE"] / p[1]["SSE"], c1.sse / c2.sse, 0.5, relative=True, reason="ratio of the cell's model-1 and model-2 SSE; the "
                                                          "claim holds if it is well above 1"))
     return ComparisonTable("Tables 6.1/6.3: which model the SSE search selects (seed 0)", tuple(rows),
-                           note="selected model: exact match required; SSE ratio: relative tolerance 50 %, "
+                           note="selected model: categorical, exact match required; SSE ratio: relative tolerance 50 %, "
                                 "consistent within twice (cell rule)")
 
 
@@ -470,7 +472,13 @@ def table_6_7() -> ComparisonTable:
 
 
 def valid_counts() -> ComparisonTable:
-    """Valid tests out of ten (Sections 6.1, 6.2) against the cached campaigns."""
+    """Valid tests out of ten (Sections 6.1, 6.2) against the cached campaigns.
+
+    A count of valid tests is a number, not a category: 9 of 10 is nearer to 10 of 10 than 0 of 10
+    is, and with ten pass/fail tests a difference of one test is inside their binomial scatter
+    (Fisher's exact test of 9/10 against 10/10: p = 1).  So the cell rule applies (half a test,
+    consistent within one test), unlike the categorical model number of :func:`selected_models`.
+    """
     rows = []
     for strategy, claim, where in (("one-shot", "no_cancel_valid_tests", "Section 6.1"),
                                    ("one-shot-cancel", "zero_cancel_valid_tests", "Section 6.1"),

@@ -231,7 +231,7 @@ def ttests() -> ComparisonTable:
             continue
         sec = "Section 6.4.1" if r.comparison.startswith("gain-scheduling vs one") else "Section 6.5"
         rows.append(Comparison(sec, f"{r.comparison}: {r.variable} {r.statistic} significant at 10 %",
-                               float(r.printed_significant), float(r.significant), 0.0,
+                               float(r.printed_significant), float(r.significant), 0.0, categorical=True,
                                reason=f"t = {r.t:.3g} (t_crit {r.t_crit:.3f}) on the simulated campaigns"
                                       + ("" if r.comparison.endswith("one-shot") else
                                          "; printed b group is 24 tests of Tuken et al., simulated b is the "

@@ -25,6 +25,16 @@ def evidence_table_3_1() -> ComparisonTable:
             continue
         conv = d["value"] * factor[d["unit"], d["unit_si"]]
         f = factor[d["unit"], d["unit_si"]]
+        # reproduced: within half a unit of the printed SI digit (stricter than the earlier
+        # max(half unit, 0.15 % of the conversion), which let the 2.4-cm^3 displacement miss pass).
+        # consistent: the reach hu(English) * f + hu(SI), the largest gap between the two columns
+        # when both are honest roundings of one true value: |x - V_e| <= hu_e and |f x - V_si| <=
+        # hu_si give |f V_e - V_si| <= f hu_e + hu_si.  It is the right band because the column that
+        # was rounded first is not known: the engine's metric 106.5 mm bore and 4525 cm^3 were
+        # rounded to 4.19 in and 276 in^3, the actuator's 3 in, 15 in/s and 125 lb look like the
+        # originals.  The reach is wide where the English value has few digits (3 in: 1.275 cm), but
+        # every row of that kind converts exactly (deviation 0), so no status rests on it; the test
+        # pins every row's status (tests/test_errata.py::test_chapter_3).
         rows.append(Comparison("Table 3.1", f"{d['item']} ({d['group']}): {d['value']} {d['unit']} in {d['unit_si']}",
                                d["value_si"], conv, _hu(d["value_si"]), reach=_hu(d["value"]) * f + _hu(d["value_si"]),
                                unit=d["unit_si"], reason="exact conversion; consistent: within the rounding of both "
