@@ -229,9 +229,9 @@ EXPECTED = {
         ('Table 6.10', '1400-1600 rpm: K'): P,
         ('Table 6.10', '1400-1600 rpm: xi'): R,
         ('Table 6.10', '1400-1600 rpm: omega_n'): P,
-        ('Table 6.10', '1600-1800 rpm: K'): P,
+        ('Table 6.10', '1600-1800 rpm: K'): N,        # K and omega_n not reachable together
         ('Table 6.10', '1600-1800 rpm: xi'): R,
-        ('Table 6.10', '1600-1800 rpm: omega_n'): P,
+        ('Table 6.10', '1600-1800 rpm: omega_n'): N,
         ('Table 6.10', '1800-2000 rpm: K'): R,
         ('Table 6.10', '1800-2000 rpm: xi'): P,
         ('Table 6.10', '1800-2000 rpm: omega_n'): P,
