@@ -434,7 +434,7 @@ def test_figures_return_figures():
     from tuken.strategies import design_from_models
     t = ch6.idle_test(0)
     fs = [figs.fig_6_1_6_2(t, "throttle"), figs.fig_6_1_6_2(t, "speed"),
-          ch6.convergence().plot(), figs.fig_6_6_6_7(ch6.gain_scheduling_bands(0), "speed")]
+          figs.fig_6_5(ch6.convergence()), figs.fig_6_6_6_7(ch6.gain_scheduling_bands(0), "speed")]
     d = design_from_models(t.ident_throttle.candidate(2), t.ident_speed.candidate(2))
     fs.append(figs.fig_6_3_6_4({"kept": d}, "x"))
     for f in fs:

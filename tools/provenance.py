@@ -12,25 +12,16 @@ import re
 import sys
 from pathlib import Path
 
-RECORDED = re.compile(r"^\*?\s*Recorded in `(book/findings/[\w.]+\.md)` \(([^)]*)\)\.?\s*$", re.M)
-FINDING_PAREN = re.compile(r"\s*\((?:see )?(?:the )?findings?\s+([^()]*?)\)")
-ID_PAREN = re.compile(r"\s*\(((?:[SCF]\d{1,2})(?:\s*(?:,|and)\s*[SCF]\d{1,2})*)\)")
-FINDING_INLINE = re.compile(r"\s*\b[Ff]indings?\s+((?:[SCF]\d{1,2}|\d{1,2})(?:\s*(?:,|and)\s*(?:[SCF]\d{1,2}|\d{1,2}))*)\b")
+from tuken.reference import split_provenance
 
 
 def move(text: str) -> tuple[str, list[str]]:
-    """Return the prose without note references, and the references removed."""
+    """Return the prose without note references, and the references removed
+    (:func:`tuken.reference.split_provenance`, the package's one such function), with a
+    Provenance dropdown holding them at the end."""
     if "{dropdown} Provenance" in text:
         return text, []
-    refs: list[str] = []
-
-    def rec(m):
-        refs.append(f"{m.group(2)} (project file `{m.group(1)}`, not part of the book)")
-        return ""
-    out = RECORDED.sub(rec, text)
-    out = FINDING_PAREN.sub(lambda m: refs.append("finding " + m.group(1)) or "", out)
-    out = ID_PAREN.sub(lambda m: refs.append(m.group(1)) or "", out)
-    out = FINDING_INLINE.sub(lambda m: refs.append("finding " + m.group(1)) or " the engineering notes", out)
+    out, refs = split_provenance(text)
     if not refs:
         return text, []
     out = re.sub(r"\n{3,}", "\n\n", out).rstrip()

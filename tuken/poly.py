@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
-    "as_poly", "degree", "trim", "monic", "polyadd", "polysub", "polymul", "polydiv",
+    "dc_gain", "as_poly", "degree", "trim", "monic", "polyadd", "polysub", "polymul", "polydiv",
     "polypow", "from_roots", "roots", "polyval", "is_stable", "convolution_matrix",
     "sylvester", "DiophantineSolution", "CommonFactorError", "diophantine",
     "common_roots", "to_text",
@@ -318,3 +318,26 @@ def diophantine(a, b, c, deg_x: int | None = None, deg_y: int | None = None,
     res = float(np.max(np.abs(m @ sol - rhs)))
     cond = float(np.linalg.cond(m))
     return DiophantineSolution(x=x, y=y, residual=res, cond=cond)
+
+
+def dc_gain(num, den) -> float:
+    """DC gain ``num(1)/den(1)`` of a discrete transfer function.
+
+    Parameters
+    ----------
+    num, den : array_like
+        Coefficients in powers of ``z^-1`` or of ``z`` (the sums at ``z = 1`` are the same).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        If the denominator vanishes at ``z = 1`` (a pole there: no finite DC gain).
+    """
+    d = float(np.sum(den))
+    if abs(d) < 1e-12:
+        raise ValueError("feedforward compensator has a pole at z = 1")
+    return float(np.sum(num)) / d

@@ -1,469 +1,50 @@
-"""Printed-versus-reproduced comparisons: the building block of every table in the book.
+"""The scorecard of the book: every comparison group, its counts, the two totals, the on-disk cache.
 
-A :class:`Comparison` holds one reproduced item: the value printed in the dissertation (reference
-data from :mod:`tuken.reference`), the value computed by ``tuken`` code, the tolerance the
-comparison uses, the *kind of evidence* it is, and a one-line reason.  A :class:`ComparisonTable`
-renders a group of them and :class:`Scorecard` collects every group of the book.
-
-One scoring rule per kind of evidence (:data:`RULES`, shown on the scorecard page):
-
-``recomputed``
-    a deterministic recomputation from the dissertation's printed inputs.  *reproduced*: within half
-    a unit of the printed last digit; *consistent*: outside that, but within ``reach``, the range
-    that the rounding of the printed inputs allows (computed by the row's reproduction function);
-    otherwise *not reproduced*.  A row's stated ``tolerance`` larger than the printed half unit is
-    read as its reach.
-``monte-carlo``
-    the project's own Monte Carlo experiment against a printed single value (one random run of the
-    dissertation): ``tolerance`` is two of *our* Monte Carlo standard deviations plus half a printed
-    unit; *reproduced* within it, *consistent* within three standard deviations, else *not*.
-``campaign``
-    a simulated campaign (n runs) against a printed mean and standard deviation (n = 10): the
-    Welch t-test of the kind of Eqs 6.21-6.22 and the effect size (difference over the pooled
-    standard deviation).  *reproduced*: p >= 0.05 **and** |effect| < 0.5; *not reproduced*:
-    p < 0.05 **and** |effect| >= 0.8; otherwise *consistent*.  A printed standard deviation is scored
-    by the two-sided F test of the variances: *reproduced* p >= 0.05, *not* p < 0.01.  A mean
-    further than half the printed magnitude from the printed one is never *reproduced*.
-``cell``
-    one simulated test on the cell against one printed test of the 1991 engine: ``tolerance`` is the
-    dissertation's own test-to-test scatter (Appendix B) or the stated band; *consistent* within
-    twice that.
-
-No tolerance (nor reach) may exceed half of the printed magnitude (:func:`tolerance_cap`; the test
-suite checks every row).  Rows that cannot fail -- calibration targets of the cell, constants
-copied from a listing, identities built into a design, the file format -- carry
-``by_construction=True`` and the status ``by construction``; they are never counted as reproduced.
-A status whose deviation sits within numerical noise of a boundary, or that is known to flip with
-the BLAS kernel, is flagged ``borderline`` (:attr:`Comparison.borderline`) and tested as one of two.
-
-The scorecard reports two totals (:data:`TOTALS`): "recomputed from the dissertation's printed
-inputs" (``recomputed`` and ``monte-carlo`` rows) and "simulated cell against the 1991 engine"
-(``campaign`` and ``cell`` rows).  :func:`collect_cached` computes every row once and keeps them in
-an on-disk JSON cache keyed by a hash of the package's source and data files.
+:class:`Scorecard` runs every registered reproduction function (:mod:`tuken.reproduce`) and
+collects its :class:`~tuken.comparison.ComparisonTable`; :func:`collect_cached` keeps the result in
+an on-disk JSON cache keyed by a hash of the package's source and data files.  The rows, their
+scoring rules and the row builders are in :mod:`tuken.comparison` (re-exported here).
 """
 from __future__ import annotations
 
 import hashlib
-import html
 import json
-import math
 import os
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
+
+from .comparison import (  # noqa: F401  (the rows and their rules, re-exported)
+    _COLORS,
+    _CONSISTENT_FACTOR,
+    _HEAD,
+    EFFECT_LARGE,
+    EFFECT_SMALL,
+    KINDS,
+    NOISE,
+    P_SD_NOT,
+    P_SIGNIFICANT,
+    RULES,
+    STATUSES,
+    TOTALS,
+    Comparison,
+    ComparisonTable,
+    _f_test,
+    _fmt,
+    _half_unit,
+    campaign_mean,
+    campaign_sd,
+    capped,
+    monte_carlo,
+    render_html,
+    tolerance_cap,
+    welch,
+)
+from .plots.tables import scorecard_html
+from .reproduce import MODULES, all_tables
 
 __all__ = ["Comparison", "ComparisonTable", "Scorecard", "STATUSES", "KINDS", "RULES", "TOTALS",
            "tolerance_cap", "capped", "welch", "campaign_mean", "campaign_sd", "monte_carlo", "collect_cached",
            "source_hash", "cache_path"]
-
-STATUSES = ("reproduced", "consistent", "not reproduced", "by construction")
-KINDS = ("recomputed", "monte-carlo", "campaign", "cell")
-
-#: the scoring rule of each kind of evidence (shown on the scorecard page)
-RULES = {
-    "recomputed": "deterministic recomputation from the printed inputs: reproduced = within half a unit "
-                  "of the printed last digit; consistent = reachable from inputs inside their printed "
-                  "rounding (the row's reach); otherwise not reproduced",
-    "monte-carlo": "our Monte Carlo against a printed single value: reproduced = within two of our Monte "
-                   "Carlo standard deviations (plus half a printed unit); consistent = within three; "
-                   "otherwise not reproduced (record length and filter stated in the row)",
-    "campaign": "simulated campaign against a printed mean and standard deviation (n = 10): Welch t-test "
-                "and effect size d = difference / pooled sd; reproduced = p >= 0.05 and |d| < 0.5; not "
-                "reproduced = p < 0.05 and |d| >= 0.8; otherwise consistent. Standard deviations: F test, "
-                "reproduced p >= 0.05, not reproduced p < 0.01",
-    "cell": "one simulated test against one printed test: reproduced = within the dissertation's own "
-            "test-to-test scatter (or the stated band); consistent = within twice; otherwise not reproduced",
-}
-
-#: the two totals of the scorecard and the kinds each one counts
-TOTALS = {"recomputed from the dissertation's printed inputs": ("recomputed", "monte-carlo"),
-          "simulated cell against the 1991 engine": ("campaign", "cell")}
-
-#: Welch/effect-size thresholds of the campaign rule
-P_SIGNIFICANT, EFFECT_SMALL, EFFECT_LARGE, P_SD_NOT = 0.05, 0.5, 0.8, 0.01
-_CONSISTENT_FACTOR = {"monte-carlo": 1.5, "cell": 2.0}
-#: relative size (of the bound) of the numerical noise below which a deviation is "at" its boundary
-NOISE = 1e-6
-
-
-def capped(tolerance: float, printed) -> tuple[float, str]:
-    """``(min(tolerance, cap), note)``: a row's tolerance held to :func:`tolerance_cap`, with a note
-    for its reason when the cap binds."""
-    cap = tolerance_cap(printed)
-    if tolerance > cap:
-        return cap, "; tolerance capped at half the printed magnitude"
-    return tolerance, ""
-
-
-def _fmt(x, digits: int = 4) -> str:
-    if x is None:
-        return "–"
-    if isinstance(x, str):
-        return x
-    if isinstance(x, bool):
-        return str(x)
-    if not math.isfinite(x):
-        return str(x)
-    if x == 0:
-        return "0"
-    mag = abs(x)
-    if mag >= 1e5 or mag < 1e-3:
-        return f"{x:.{digits - 1}e}"
-    return f"{x:.{digits}g}"
-
-
-def _half_unit(printed) -> float | None:
-    text = getattr(printed, "text", None)
-    if text is not None:
-        return printed.half_unit
-    if isinstance(printed, int) and not isinstance(printed, bool):
-        return 0.5
-    return None
-
-
-def tolerance_cap(printed) -> float:
-    """The largest tolerance a row may use: half the printed magnitude (at least half a printed unit).
-
-    A tolerance above it would accept a value of the opposite sign or twice the printed one.
-    """
-    if printed is None:
-        return math.inf
-    hu = _half_unit(printed) or 0.0
-    return max(0.5 * abs(float(printed)), hu)
-
-
-def welch(m1: float, s1: float, n1: int, m2: float, s2: float, n2: int) -> tuple[float, float, float]:
-    """Welch two-sample t-test from summary statistics: (t, two-sided p, effect size).
-
-    The effect size is the difference of the means over the pooled standard deviation
-    ``sqrt((s1^2 + s2^2)/2)`` (Cohen's d).  Eqs 6.21-6.22 are the pooled (equal-variance) form of
-    the same test; for n1 = n2 both give the same t.
-    """
-    from scipy import stats
-    v1, v2 = s1 ** 2 / n1, s2 ** 2 / n2
-    se = math.sqrt(v1 + v2)
-    diff = m2 - m1
-    pooled = math.sqrt(0.5 * (s1 ** 2 + s2 ** 2))
-    if se == 0:
-        return (0.0 if diff == 0 else math.copysign(math.inf, diff)), (1.0 if diff == 0 else 0.0), \
-            (0.0 if diff == 0 else math.copysign(math.inf, diff))
-    t = diff / se
-    df = (v1 + v2) ** 2 / (v1 ** 2 / (n1 - 1) + v2 ** 2 / (n2 - 1)) if v1 + v2 > 0 else n1 + n2 - 2
-    p = float(2 * stats.t.sf(abs(t), df))
-    return float(t), p, (diff / pooled if pooled > 0 else math.copysign(math.inf, diff))
-
-
-def _f_test(s1: float, n1: int, s2: float, n2: int) -> float:
-    from scipy import stats
-    if s1 <= 0 or s2 <= 0:
-        return 1.0 if s1 == s2 else 0.0
-    f = (s2 / s1) ** 2
-    p = 2 * min(stats.f.cdf(f, n2 - 1, n1 - 1), stats.f.sf(f, n2 - 1, n1 - 1))
-    return float(min(p, 1.0))
-
-
-@dataclass(frozen=True, repr=False)
-class Comparison:
-    """One reproduced item: printed against computed.
-
-    ``tolerance`` is absolute unless ``relative`` is True (then a fraction of |printed|).
-    ``kind`` is the kind of evidence (:data:`KINDS`), which fixes the scoring rule (:data:`RULES`).
-    ``reach`` (``recomputed`` rows) is the deviation the rounding of the printed inputs allows.
-    ``printed_sd``/``computed_sd``/``n_printed``/``n_computed`` are the campaign statistics
-    (``campaign`` rows; ``statistic="sd"`` scores a standard deviation).  ``borderline`` names why
-    a status is known to sit on its boundary (for example: flips with the BLAS kernel) and
-    ``alt_status`` the status on the other side.
-    """
-
-    source: str            # "Table 6.1", "Eq 5.23", "Section 5.1"
-    item: str              # what the number is
-    printed: float | None
-    computed: float | None
-    tolerance: float = 0.0
-    relative: bool = False
-    unit: str = ""
-    reason: str = ""
-    fixed_status: str | None = None
-    kind: str = "recomputed"
-    reach: float | None = None
-    by_construction: bool = False
-    printed_sd: float | None = None
-    computed_sd: float | None = None
-    n_printed: int = 10
-    n_computed: int = 10
-    statistic: str = "mean"
-    borderline_reason: str = ""
-    alt_status: str | None = None
-
-    def __post_init__(self):
-        if self.fixed_status is not None and self.fixed_status not in STATUSES:
-            raise ValueError(f"status must be one of {STATUSES}, got {self.fixed_status!r}")
-        if self.alt_status is not None and self.alt_status not in STATUSES:
-            raise ValueError(f"alt_status must be one of {STATUSES}, got {self.alt_status!r}")
-        if self.kind not in KINDS:
-            raise ValueError(f"kind must be one of {KINDS}, got {self.kind!r}")
-        if self.kind == "campaign" and (self.printed_sd is None or self.computed_sd is None):
-            raise ValueError(f"{self.item}: a campaign row needs printed_sd and computed_sd")
-
-    @property
-    def deviation(self) -> float | None:
-        if self.printed is None or self.computed is None:
-            return None
-        return self.computed - self.printed
-
-    @property
-    def relative_deviation(self) -> float | None:
-        d = self.deviation
-        if d is None or self.printed in (0, None):
-            return None
-        return d / abs(self.printed)
-
-    @property
-    def stated_tolerance(self) -> float:
-        """The tolerance as the row states it (absolute)."""
-        if self.relative and self.printed is not None:
-            return self.tolerance * abs(self.printed)
-        return self.tolerance
-
-    @property
-    def abs_tolerance(self) -> float:
-        """The bound for *reproduced* (absolute): for ``recomputed`` rows at most half a printed unit."""
-        tol = self.stated_tolerance
-        if self.kind == "recomputed":
-            hu = _half_unit(self.printed)
-            if hu is not None:
-                return min(tol, hu) if tol > 0 else hu
-        if self.kind == "campaign" and self.statistic == "mean":
-            return min(self.significant_difference, tolerance_cap(self.printed))
-        return tol
-
-    @property
-    def consistent_bound(self) -> float | None:
-        """The bound for *consistent* (absolute), or None if the rule has none."""
-        if self.kind == "recomputed":
-            reach = self.reach
-            if reach is None and self.stated_tolerance > self.abs_tolerance:
-                reach = self.stated_tolerance
-            return reach
-        if self.kind in _CONSISTENT_FACTOR:
-            # never beyond the cap (unless the tolerance itself already is: the cap test reports that)
-            tol = self.abs_tolerance
-            return min(_CONSISTENT_FACTOR[self.kind] * tol, max(tol, tolerance_cap(self.printed)))
-        return None
-
-    # ------------------------------------------------------------ campaign statistics
-    @property
-    def welch(self) -> tuple[float, float, float] | None:
-        """(t, p, effect size) of a campaign mean row, else None."""
-        if self.kind != "campaign" or self.printed is None or self.computed is None:
-            return None
-        return welch(float(self.printed), float(self.printed_sd), self.n_printed,
-                     float(self.computed), float(self.computed_sd), self.n_computed)
-
-    @property
-    def significant_difference(self) -> float:
-        """The difference of means that the Welch test finds significant at 5 % (campaign rows)."""
-        from scipy import stats
-        v1, v2 = self.printed_sd ** 2 / self.n_printed, self.computed_sd ** 2 / self.n_computed
-        if v1 + v2 == 0:
-            return 0.0
-        df = (v1 + v2) ** 2 / (v1 ** 2 / (self.n_printed - 1) + v2 ** 2 / (self.n_computed - 1))
-        return float(stats.t.ppf(1 - P_SIGNIFICANT / 2, df) * math.sqrt(v1 + v2))
-
-    def _campaign_status(self) -> str:
-        if self.statistic == "sd":
-            p = _f_test(float(self.printed), self.n_printed, float(self.computed), self.n_computed)
-            return "reproduced" if p >= P_SIGNIFICANT else ("not reproduced" if p < P_SD_NOT else "consistent")
-        t, p, eff = self.welch
-        if p >= P_SIGNIFICANT and abs(eff) < EFFECT_SMALL:
-            # never wider than the cap: a mean of the wrong sign or twice the size is not reproduced
-            return "reproduced" if abs(self.deviation) <= tolerance_cap(self.printed) else "consistent"
-        if p < P_SIGNIFICANT and abs(eff) >= EFFECT_LARGE:
-            return "not reproduced"
-        return "consistent"
-
-    # ------------------------------------------------------------ the status
-    @property
-    def status(self) -> str:
-        if self.by_construction:
-            return "by construction"
-        if self.fixed_status is not None:
-            return self.fixed_status
-        d = self.deviation
-        if d is None or not math.isfinite(d):
-            return "not reproduced"
-        if self.kind == "campaign":
-            return self._campaign_status()
-        if abs(d) <= self.abs_tolerance * (1 + 1e-12) + 1e-15:
-            return "reproduced"
-        second = self.consistent_bound
-        if second is not None and abs(d) <= second * (1 + 1e-12) + 1e-15:
-            return "consistent"
-        return "not reproduced"
-
-    @property
-    def borderline(self) -> bool:
-        """True when the status could flip under numerical noise (see the module docstring)."""
-        if self.borderline_reason:
-            return True
-        d = self.deviation
-        if self.by_construction or self.fixed_status is not None or d is None or not math.isfinite(d):
-            return False
-        if self.kind == "campaign":
-            return False
-        p, c = float(self.printed), float(self.computed)
-        if p.is_integer() and c.is_integer():
-            return False                  # counts and outcomes: no numerical noise
-        bounds = [self.abs_tolerance] + ([self.consistent_bound] if self.consistent_bound is not None else [])
-        noise = lambda b: 1e-9 * max(abs(p), abs(c)) + NOISE * b      # noqa: E731
-        return any(b > 0 and abs(abs(d) - b) <= noise(b) for b in bounds)
-
-    @property
-    def possible_statuses(self) -> frozenset:
-        """The statuses a test may accept: one, or two for a borderline row."""
-        if not self.borderline:
-            return frozenset({self.status})
-        if self.alt_status is not None:
-            return frozenset({self.status, self.alt_status})
-        # the statuses on both sides of the boundary: the deviation moved by twice the noise
-        d = self.deviation
-        scale = max(abs(float(self.printed)), abs(float(self.computed)), self.abs_tolerance, 1e-300)
-        out = {self.status}
-        for sign in (-1, 1):
-            nudged = self.printed + d + sign * math.copysign(2 * NOISE * scale, d or 1.0)
-            out.add(replace(self, computed=nudged, borderline_reason="").status)
-        return frozenset(out)
-
-    @property
-    def total(self) -> str:
-        """Which of the two :data:`TOTALS` the row counts in."""
-        return next(name for name, kinds in TOTALS.items() if self.kind in kinds)
-
-    # ------------------------------------------------------------ output
-    def as_dict(self) -> dict:
-        return {"source": self.source, "item": self.item, "printed": self.printed,
-                "computed": self.computed, "deviation": self.deviation, "tolerance": self.abs_tolerance,
-                "consistent_bound": self.consistent_bound, "unit": self.unit, "kind": self.kind,
-                "status": self.status, "borderline": self.borderline, "reason": self.reason}
-
-    def to_json(self) -> dict:
-        """A JSON-safe dict that :meth:`from_json` turns back into an equal row (printed text kept)."""
-        d = {}
-        for name in self.__dataclass_fields__:
-            v = getattr(self, name)
-            if name == "printed" and getattr(v, "text", None) is not None:
-                v = {"printed_text": v.text}
-            d[name] = v
-        return d
-
-    @classmethod
-    def from_json(cls, d: dict) -> "Comparison":
-        d = dict(d)
-        if isinstance(d.get("printed"), dict):
-            from .reference import PrintedNumber
-            d["printed"] = PrintedNumber(d["printed"]["printed_text"])
-        return cls(**d)
-
-    def _cells(self) -> tuple:
-        u = f" {self.unit}" if self.unit else ""
-        second = self.consistent_bound
-        tol = _fmt(self.abs_tolerance, 2) + (f" / {_fmt(second, 2)}" if second is not None else "")
-        status = self.status + (" (borderline)" if self.borderline else "")
-        return (self.source, self.item, _fmt(self.printed) + u, _fmt(self.computed) + u,
-                _fmt(self.deviation, 3), tol, status, self.reason)
-
-    def __repr__(self) -> str:
-        s, i, p, c, d, t, st, r = self._cells()
-        return f"{s}, {i}: printed {p}, computed {c}, deviation {d}, tolerance {t}: {st}"
-
-    __str__ = __repr__
-
-
-_HEAD = ("source", "item", "printed", "computed", "deviation", "tolerance / consistent", "status", "reason")
-_COLORS = {"reproduced": "#1a7f37", "consistent": "#9a6700", "not reproduced": "#cf222e",
-           "by construction": "#57606a"}
-
-
-@dataclass(frozen=True, repr=False)
-class ComparisonTable:
-    """A titled group of comparisons (one dissertation table or equation group)."""
-
-    title: str
-    rows: tuple[Comparison, ...]
-    note: str = ""
-
-    def __post_init__(self):
-        object.__setattr__(self, "rows", tuple(self.rows))
-
-    def __iter__(self):
-        return iter(self.rows)
-
-    def __len__(self):
-        return len(self.rows)
-
-    def counts(self) -> dict[str, int]:
-        out = {s: 0 for s in STATUSES}
-        for r in self.rows:
-            out[r.status] += 1
-        return out
-
-    def to_markdown(self) -> str:
-        lines = ["| " + " | ".join(_HEAD) + " |", "|" + "---|" * len(_HEAD)]
-        lines += ["| " + " | ".join(r._cells()) + " |" for r in self.rows]
-        return "\n".join(lines)
-
-    def _repr_html_(self) -> str:
-        from .plots.tables import comparison_table_html
-        return comparison_table_html(self.title, self.rows, self.note, self.counts(), _fmt)
-
-    def __str__(self) -> str:
-        return self.title + "\n" + self.to_markdown()
-
-    __repr__ = __str__
-
-
-def render_html(table: ComparisonTable) -> str:
-    """HTML of a comparison table (the book theme's table classes); swap this to change the layout."""
-    body = []
-    for r in table.rows:
-        cells = [html.escape(c) for c in r._cells()]
-        right = " style='text-align:right'"
-        body.append("<tr>" + f"<td>{cells[0]}</td><td>{cells[1]}</td>"
-                    + "".join(f"<td{right}>{c}</td>" for c in cells[2:6])
-                    + f"<td style='color:{_COLORS[r.status]}'>{cells[6]}</td><td>{cells[7]}</td></tr>")
-    note = f"<p><em>{html.escape(table.note)}</em></p>" if table.note else ""
-    head = "".join(f"<th>{h}</th>" for h in _HEAD)
-    return (f"<div><p><b>{html.escape(table.title)}</b></p>"
-            f"<table class='table table-striped'><thead><tr>{head}</tr></thead>"
-            f"<tbody>{''.join(body)}</tbody></table>{note}</div>")
-
-
-# ----------------------------------------------------------------------------- row builders
-def campaign_mean(source, item, printed_mean, printed_sd, computed_mean, computed_sd, n_computed,
-                  n_printed: int = 10, **kw) -> Comparison:
-    """A campaign row for a printed mean (rule ``campaign``)."""
-    return Comparison(source, item, printed_mean, computed_mean, kind="campaign", printed_sd=printed_sd,
-                      computed_sd=computed_sd, n_printed=n_printed, n_computed=n_computed, **kw)
-
-
-def campaign_sd(source, item, printed_sd, computed_sd, n_computed, n_printed: int = 10, **kw) -> Comparison:
-    """A campaign row for a printed standard deviation (F test)."""
-    return Comparison(source, item, printed_sd, computed_sd, kind="campaign", printed_sd=printed_sd,
-                      computed_sd=computed_sd, n_printed=n_printed, n_computed=n_computed, statistic="sd", **kw)
-
-
-def monte_carlo(source, item, printed, mean, sd, half_unit: float, **kw) -> Comparison:
-    """A Monte Carlo row: tolerance two of our standard deviations plus half a printed unit, capped.
-
-    Where the cap (half the printed magnitude) binds, the reason says so: our Monte Carlo scatter
-    is then too wide to confirm the printed value at all.
-    """
-    tol = 2.0 * sd + half_unit
-    cap = tolerance_cap(printed)
-    reason = kw.pop("reason", "")
-    if tol > cap:
-        tol = cap
-        reason += "; tolerance capped at half the printed magnitude (our scatter is wider)"
-    return Comparison(source, item, printed, mean, tol, kind="monte-carlo", reason=reason, **kw)
 
 
 # ----------------------------------------------------------------------------- the scorecard
@@ -476,7 +57,6 @@ class Scorecard:
     @classmethod
     def collect(cls, modules=None) -> "Scorecard":
         """Run every registered reproduction (minutes; :func:`collect_cached` reuses a stored run)."""
-        from .reproduce import MODULES, all_tables
         return cls(all_tables(modules or MODULES))
 
     @classmethod
@@ -525,7 +105,6 @@ class Scorecard:
     __repr__ = __str__
 
     def _repr_html_(self) -> str:
-        from .plots.tables import scorecard_html
         return scorecard_html(self.rows(), self.totals())
 
     def not_reproduced(self) -> ComparisonTable:

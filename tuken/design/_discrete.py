@@ -8,13 +8,15 @@ against the closed-form ``convert1`` of the listing, and in
 """
 from __future__ import annotations
 
+import control
 import numpy as np
 
+from tuken.ident.discretize import discretize
 from tuken.ident.discretize import tustin as _tustin
 from tuken.ident.discretize import zoh as _zoh
 from tuken.poly import as_poly, trim
 
-__all__ = ["zoh", "tustin"]
+__all__ = ["zoh", "tustin", "plant_polynomials"]
 
 
 def _check(num, den, h):
@@ -64,3 +66,38 @@ def tustin(num, den, h: float):
     """
     num, den = _check(num, den, h)
     return _tustin(num, den, h)
+
+
+def plant_polynomials(plant, h=None):
+    """``(b, a, h, delay_steps)`` of a python-control ``TransferFunction`` plant.
+
+    A discrete SISO transfer function is used as it is (``h = plant.dt`` unless the
+    ``dt`` is ``True``, then ``h`` is needed); a continuous one is sampled with the ZOH
+    at ``h`` (the package's one implementation, :func:`tuken.ident.discretize`), its
+    attribute ``delay_s`` (as :attr:`tuken.ident.Identification.tf` sets it), if any,
+    becoming a fractional-delay ZOH model and ``delay_steps`` whole samples.  The delay
+    steps are folded into A as ``A z^d`` by :func:`pole_placement`.
+    """
+    if not isinstance(plant, control.TransferFunction):
+        raise TypeError(f"plant must be a control.TransferFunction, got {type(plant).__name__}")
+    if plant.ninputs != 1 or plant.noutputs != 1:
+        raise ValueError("plant must be single-input single-output")
+    num = np.asarray(plant.num[0][0], float)
+    den = np.asarray(plant.den[0][0], float)
+    delay = float(getattr(plant, "delay_s", 0.0) or 0.0)
+    if plant.isdtime(strict=True):
+        dt = plant.dt
+        if dt is True:
+            if h is None:
+                raise ValueError("the discrete plant has dt=True: give h (seconds)")
+        else:
+            if h is not None and not np.isclose(float(h), float(dt)):
+                raise ValueError(f"h = {h} differs from the plant's sampling period dt = {dt}")
+            h = float(dt)
+        if delay:
+            raise ValueError("a discrete plant carries its delay as poles at z = 0, not delay_s")
+        return as_poly(num, "plant numerator"), as_poly(den, "plant denominator"), float(h), 0
+    if h is None:
+        raise ValueError("a continuous plant needs the sampling period h (seconds)")
+    dm = discretize(num, den, float(h), delay)
+    return dm.num, dm.den, float(h), int(dm.delay_steps)

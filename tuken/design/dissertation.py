@@ -26,16 +26,26 @@ from __future__ import annotations
 
 import numpy as np
 
+from tuken import reference
 from tuken.design.placement import PolePlacementDesign, pole_placement
 from tuken.design.safe import safe_controller, safe_feedforward
 
 __all__ = ["SETUPS", "reproduction_designs", "reproduce_equations", "rounding_sensitivity",
            "PLANT_6_1", "PLANT_6_10"]
 
-PLANT_6_1 = ((0.081, 0.064), (1.0, -1.389, 0.502))
-"""Stated throttle-torque plant of Eq 6.1 (input), ``h = 0.2`` s."""
-PLANT_6_10 = ((0.075, 0.00236, -0.049), (1.0, -2.245, 1.717, -0.450))
-"""Stated throttle-torque plant of Eq 6.10 (input), ``h = 0.2`` s."""
+
+
+def _stated_plant(group: str, eq: str) -> tuple:
+    """``(num, den)`` of a printed plant, as floats, from ``tuken/data/printed/`` (the only copy)."""
+    row = reference.load(group).row(eq=eq)
+    return tuple(float(v) for v in row["num"]), tuple(float(v) for v in row["den"])
+
+
+PLANT_6_1 = _stated_plant("eq6.1-6.2", "6.1")
+"""Stated throttle-torque plant of Eq 6.1 (input), ``h = 0.2`` s: ``(0.081, 0.064), (1, -1.389, 0.502)``."""
+PLANT_6_10 = _stated_plant("eq6.10-6.11", "6.10")
+"""Stated throttle-torque plant of Eq 6.10 (input), ``h = 0.2`` s:
+``(0.075, 0.00236, -0.049), (1, -2.245, 1.717, -0.450)``."""
 TAU_ONESHOT = 0.30
 """ONESHOT ``design``: ``tau=exp(-h/0.30)`` (text: 0.25 s)."""
 H = 0.2

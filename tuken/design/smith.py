@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from tuken.design._discrete import plant_polynomials
 from tuken.poly import as_poly
 
 __all__ = ["SmithPredictor"]
@@ -61,7 +62,6 @@ class SmithPredictor:
         >>> sp.delay, len(sp.a) - 1
         (14, 2)
         """
-        from tuken.design.placement import plant_polynomials
         b, a, _, d = plant_polynomials(plant, h)
         return cls(b, a, d, offset)
 

@@ -1,12 +1,15 @@
 """The test-cell interface and its implementations (simulator, emulator, hardware drivers).
 
-* :class:`TestCell`, :class:`Measurement`, :class:`StepTestRecord` (:mod:`.cell`);
+* :class:`TestCell` (:mod:`.cell`), the procedures of Appendix C and :class:`StepTestRecord`
+  (:mod:`.procedures`), :class:`SimulatedClock` and :class:`RealTimeClock` (:mod:`.clock`);
+  :class:`Measurement` and the protocol it implements are :mod:`tuken.cell`'s;
 * :class:`SimulatedTestCell`, :func:`emulated_test_cell` (:mod:`.simulated`);
 * :class:`SerialActuator`, :class:`SimulatedActuator` and the command set (:mod:`.actuator`);
 * :class:`DAQ`, :class:`SimulatedDAQ` (:mod:`.daq`);
 * :class:`ActuatorEmulator`, :class:`Faults` (:mod:`.emulator`);
 * :class:`Journal`, :func:`read_journal`, :func:`journal_samples` (:mod:`.journal`);
-* :class:`SafetyLimits` and the trips (:mod:`.safety`).
+* :class:`SafetyLimits`, the watchdog, the signal guard and the trips (:mod:`.safety`; the trip
+  classes are defined in :mod:`tuken.cell`).
 """
 from .actuator import (
                        SLEW_CLOSE,

@@ -30,6 +30,8 @@ import threading
 import time
 import tty
 
+from tuken.cell import STEPS_PER_VOLT
+
 from .actuator import parse_command
 from .emulator import apply_command
 
@@ -38,7 +40,6 @@ __all__ = ["drive_test_cell", "DriveLink", "read_drive_state", "serve"]
 #: closed-rack position (V) and slew speed (steps/s, steps per volt) of the drive's carriage
 CLOSED_V = 4.40
 SLEW_STEPS_S = 150.0
-STEPS_PER_VOLT = 490.2
 
 
 def _log(path, **doc) -> None:

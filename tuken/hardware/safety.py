@@ -6,7 +6,8 @@ journal.  Subclasses name the cause: :class:`LimitSwitchTrip` (the listings' lim
 test: actuator position outside about 1.2-4.6 V), :class:`MeasurementTrip` (NaN or
 implausible reading), :class:`ActuatorTrip` (serial timeout, garbled reply, stuck
 actuator, lost commands), :class:`WatchdogTrip` (missed control deadlines or a hung
-loop), :class:`ControlLoopAbort` (an exception inside the control loop).
+loop), :class:`ControlLoopAbort` (an exception inside the control loop).  The exception
+classes live in :mod:`tuken.cell`, the bottom of the package, and are re-exported here.
 """
 from __future__ import annotations
 
@@ -17,50 +18,20 @@ import threading
 import time
 from dataclasses import dataclass
 
+from tuken.cell import (
+    ActuatorTrip,
+    ControlLoopAbort,
+    EngineDoesNotFire,
+    LimitSwitchTrip,
+    MeasurementTrip,
+    RunInterrupted,
+    SafetyStop,
+    WatchdogTrip,
+)
+
 __all__ = ["SafetyStop", "LimitSwitchTrip", "MeasurementTrip", "ActuatorTrip", "WatchdogTrip", "ControlLoopAbort",
            "EngineDoesNotFire", "SafetyLimits", "check_measurement", "HangWatchdog", "RunInterrupted",
            "stop_on_signals"]
-
-
-class SafetyStop(RuntimeError):
-    """The cell was brought to the safe state; ``reason`` says why."""
-
-    def __init__(self, reason: str):
-        super().__init__(reason)
-        self.reason = reason
-
-
-class LimitSwitchTrip(SafetyStop):
-    """Actuator position outside the limit-switch band (ONESHOT label 11)."""
-
-
-class MeasurementTrip(SafetyStop):
-    """A NaN or implausible measurement."""
-
-
-class ActuatorTrip(SafetyStop):
-    """The actuator did not do what it was told (timeout, garbled reply, stuck, lost commands)."""
-
-
-class WatchdogTrip(SafetyStop):
-    """The control loop missed its deadlines or stopped calling the cell."""
-
-
-class ControlLoopAbort(SafetyStop):
-    """An exception inside the control loop (the ``with`` block) stopped the run."""
-
-
-class RunInterrupted(Exception):
-    """SIGINT or SIGTERM arrived during a run (raised by :func:`stop_on_signals`).
-
-    Not a :class:`SafetyStop`: when it is raised the cell is *not* yet safe; whoever
-    catches it (``with cell:``, :func:`tuken.run.run_cycle`) runs the safe stop.
-    ``signal_name``: ``"SIGINT"`` or ``"SIGTERM"``.
-    """
-
-    def __init__(self, signal_name: str):
-        super().__init__(f"{signal_name} received: run stopped by the operator or the system")
-        self.signal_name = signal_name
 
 
 @contextlib.contextmanager
@@ -97,10 +68,6 @@ def stop_on_signals(signals=("SIGINT", "SIGTERM")):
     finally:
         for sig, h in old.items():
             signal.signal(sig, h)
-
-
-class EngineDoesNotFire(SafetyStop):
-    """START: the throttle reached 2.2 V without the torque rising above -10 ft-lb."""
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,24 @@ from .daq import SimulatedDAQ
 from .emulator import ActuatorEmulator, Faults
 from .safety import SafetyLimits
 
-__all__ = ["SimulatedTestCell", "emulated_test_cell"]
+__all__ = ["SimulatedTestCell", "emulated_test_cell", "default_cell"]
+
+
+def default_cell(seed: int = 0, **options) -> "SimulatedTestCell":
+    """The default test cell of a run: the simulated cell with ``seed``.
+
+    Parameters
+    ----------
+    seed : int
+        Noise seed of the cell.
+    **options
+        Keyword arguments of :class:`SimulatedTestCell` (``prefilter``, ``model``, ...).
+
+    Returns
+    -------
+    SimulatedTestCell
+    """
+    return SimulatedTestCell(seed=seed, **options)
 
 
 class SimulatedTestCell(TestCell):

@@ -32,6 +32,7 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
+from ..plant.blocks import zoh as _expm_blocks  # (e^{At}, int_0^t e^{As} ds B): the one state-space ZOH
 from ..poly import as_poly
 
 __all__ = [
@@ -112,16 +113,6 @@ class DiscreteModel:
                 f"= {self.delay_steps} samples + {self.delay_s - self.delay_steps * self.h:.3g} s:<br>"
                 f"num z: {np.array2string(self.num, precision=6)}<br>"
                 f"den z: {np.array2string(self.den, precision=6)}</p>")
-
-
-def _expm_blocks(A, B, t):
-    """(e^{At}, int_0^t e^{As} ds B)."""
-    n, m = B.shape
-    M = np.zeros((n + m, n + m))
-    M[:n, :n] = A * t
-    M[:n, n:] = B * t
-    E = scipy.linalg.expm(M)
-    return E[:n, :n], E[:n, n:]
 
 
 def _split_delay(delay_s, h):

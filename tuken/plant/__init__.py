@@ -4,21 +4,16 @@
   firing delay, combustion, inertia + dynamometer controller, prefilter) and the
   converter calibrations of the listings.
 * :mod:`tuken.plant.engine` -- :class:`PlantParameters`, :class:`EngineDynoPlant`.
-* :mod:`tuken.plant.calibrate` -- :data:`~tuken.plant.calibrate.TARGETS` and
-  :func:`~tuken.plant.calibrate.calibrate`.
+* :mod:`tuken.plant.calibrate` -- :data:`~tuken.plant.calibrate.TARGETS`, the free
+  parameters and the fast step records of the calibration (the fit that identifies the
+  cell is :func:`tuken.ident.calibration.calibrate`).
 
 ``SimulatedTestCell`` (the test-cell interface on this plant) lives in
-:mod:`tuken.hardware` and is re-exported here lazily for convenience.
+:mod:`tuken.hardware`, the layer above.
 """
 from .blocks import firing_delay_s, speed_reference_count
 from .engine import DT, EngineDynoPlant, OpenLoopRun, PlantParameters, load_calibrated
 
 __all__ = ["DT", "EngineDynoPlant", "OpenLoopRun", "PlantParameters", "load_calibrated", "firing_delay_s",
-           "speed_reference_count", "SimulatedTestCell"]
+           "speed_reference_count"]
 
-
-def __getattr__(name):
-    if name == "SimulatedTestCell":
-        from tuken.hardware.simulated import SimulatedTestCell
-        return SimulatedTestCell
-    raise AttributeError(f"module 'tuken.plant' has no attribute {name!r}")

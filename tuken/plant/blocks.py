@@ -30,6 +30,8 @@ import math
 import numpy as np
 from scipy.linalg import expm
 
+from tuken.cell import STEPS_PER_VOLT  # steps of the actuator per volt (``IMAX=(C-1.40)*490.2``)
+
 __all__ = [
     "ADC_COUNTS", "counts_to_volts", "volts_to_counts", "speed_from_volts", "volts_from_speed",
     "torque_from_volts", "volts_from_torque", "speed_reference_count", "speed_from_reference_count",
@@ -44,8 +46,6 @@ FTLB_TO_NM = 1.3558179483314004
 # RTI-820 converter and the listings' calibrations (ONESHOT, ENGINE, IDENT, START)
 # --------------------------------------------------------------------------------------
 ADC_COUNTS = 4095
-#: steps of the actuator per volt of its position sensor (``IMAX=(C-1.40)*490.2``)
-STEPS_PER_VOLT = 490.2
 SPEED_GAIN_RPM_PER_V = 491.4704
 SPEED_OFFSET_RPM = 8.6656
 TORQUE_GAIN_FTLB_PER_V = 48.43213

@@ -26,6 +26,7 @@ __all__ = ["poisson_chain", "noise_diagram", "pmf_signals", "miso_diagram", "mod
 
 _EC = "#1f3b68"
 
+from ..reproduce.ch4_parameter_estimation import table_identities  # noqa: E402,F401  (Table 4.1's check)
 from ._schematic import _arrow as _schematic_arrow  # noqa: E402  (shared drawing helpers)
 from ._schematic import _canvas
 
@@ -161,44 +162,6 @@ def pmf_signals(n_samples: int = 500, nsr_percent: float = 30.0, seed: int = 0, 
     fig.suptitle("Fig 4.4: PMFs of input and output signals (λ = 1)", fontsize=10)
     fig.tight_layout()
     return fig
-
-
-def table_identities(n_samples: int = 400, seed: int = 0, lam: float = 1.0, h: float = 0.02) -> dict:
-    """Table 4.1 checked numerically on a random signal with :func:`tuken.ident.derivative_moment`.
-
-    f = G v with G(s) = 1/(s+2)^5 and v seeded white noise held constant between samples,
-    so every derivative f^(i) (i <= 4) and every moment is an exact ZOH computation:
-    M_k[f^(i)] = s^i G/(s+lam)^(k+1) v (the left side of Table 4.1, zero initial state) and
-    f_j^0 = G/(s+lam)^(j+1) v (the moments the right side combines).  Returns
-    ``{(i, k): max |lhs - rhs| / max |lhs|}`` for 0 <= i <= k <= 4 (round-off, ~1e-10)."""
-    import scipy.signal
-
-    from ..ident import derivative_moment
-    if lam <= 0:
-        raise ValueError(f"lam must be positive, got {lam!r}")
-    v = np.random.default_rng(seed).normal(size=n_samples)
-    G = np.poly([-2.0] * 5)
-
-    def through(num, den):
-        # state-space recursion (a direct-form filter with ten poles near z = 1 is ill-conditioned)
-        A, B, C, D = scipy.signal.tf2ss(num, den)
-        Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete((A, B, C, D), h, method="zoh")
-        x = np.zeros(A.shape[0])
-        out = np.empty(v.size)
-        for j, vj in enumerate(v):
-            out[j] = Cd[0] @ x
-            x = Ad @ x + Bd[:, 0] * vj
-        return out
-
-    chain = [np.poly([-lam] * (j + 1)) for j in range(5)]
-    fmom = np.array([through([1.0], np.polymul(G, chain[j])) for j in range(5)])
-    out = {}
-    for k in range(5):
-        for i in range(k + 1):
-            lhs = through(np.r_[1.0, np.zeros(i)], np.polymul(G, chain[k]))
-            rhs = derivative_moment(fmom, i, k, lam)
-            out[(i, k)] = float(np.max(np.abs(lhs - rhs)) / np.max(np.abs(lhs)))
-    return out
 
 
 # ------------------------------------------------------------------- Figs 4.6, 4.7

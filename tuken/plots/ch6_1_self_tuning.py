@@ -215,7 +215,7 @@ def needed_feedforward(speeds_rpm, torque_ftlb: float = 0.0, speed0_rpm: float |
     to each of ``speeds_rpm``, from the cell's static model (``EngineDynoPlant.trim``).
     Default cell: a fresh ``SimulatedTestCell(seed=0)`` (the shipped calibration)."""
     if cell is None:
-        from tuken.plant import SimulatedTestCell
+        from tuken.hardware import SimulatedTestCell
         cell = SimulatedTestCell(seed=0)
     plant = getattr(cell, "plant", cell)
     speeds = np.asarray(speeds_rpm, float)

@@ -20,7 +20,7 @@ import re
 from collections import Counter
 from typing import Callable, Iterable, Sequence
 
-from ..reference import split_line_refs
+from ..reference import split_provenance  # noqa: F401  (re-exported)
 
 __all__ = ["COLLAPSE_AFTER", "BADGE", "badge", "comparison_table_html", "scorecard_html"]
 
@@ -39,29 +39,7 @@ def badge(status: str, borderline: bool = False) -> str:
     return f'<span class="tk-badge {BADGE.get(status, "")}">{text}</span>'
 
 
-_IDS = r"(?:EC\.\d+|E\d+\.\d+|[SCFA]\d{1,2})"
-_LIST = _IDS + r"(?:\s*(?:,|and)\s*" + _IDS + r")*"
-_PROV = re.compile(r"\s*\((?:see |cf\. )?(?:findings? )?" + _LIST + r"\)"       # (finding F6), (F2, F6)
-                   + r"|\s*[;,]\s*(?:findings? )?" + _LIST + r"(?=\))"            # (...; F6)
-                   + r"|\s*\bfindings? " + _LIST
-                   # transcription line numbers of the dissertation text: (line 1876), (l. 1416, 1454)
-                   + r"|\s*\((?:text |transcription )?(?:lines?|l\.) ?\d+(?:\s*[-–,]\s*\d+)*\)")
 _DETAIL = re.compile(r"\s*\[([^\[\]]+)\]\s*$")
-
-
-def split_provenance(text: str) -> tuple[str, list[str]]:
-    """``text`` without the engineering-note ids it cites (``(finding F6)``, ``(F2, F6)``),
-    and those ids; the ids go into a Provenance dropdown instead of the reader's text."""
-    ids: list[str] = []
-
-    def keep(m):
-        found = re.findall(_IDS, m.group(0))
-        ids.extend(found or [m.group(0).strip(" ()")])
-        return ""
-    clean = _PROV.sub(keep, text)
-    clean, lines = split_line_refs(clean)
-    ids.extend(lines)
-    return re.sub(r"\s+([.,;:])", r"\1", clean).strip(), ids
 
 
 def _split_detail(reason: str) -> tuple[str, str]:

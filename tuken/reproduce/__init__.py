@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import importlib
 
-from ..scorecard import ComparisonTable
+from ..comparison import ComparisonTable
 
 #: modules that contribute comparison groups; each exposes ``TABLES``: name -> function, and may
 #: expose ``SCORECARD`` (a subset of the names) when some of its tables are evidence, not reproductions

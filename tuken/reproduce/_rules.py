@@ -4,7 +4,7 @@ from __future__ import annotations
 import functools
 from dataclasses import replace
 
-from ..scorecard import ComparisonTable
+from ..comparison import ComparisonTable
 
 #: groups whose (non-campaign) rows compare the simulated test cell with the 1991 engine
 CELL_GROUPS = ("calibration-idle", "calibration-one-shot-campaign", "calibration-prefilter-6.5",

@@ -40,8 +40,8 @@ from functools import lru_cache
 import numpy as np
 
 from .. import reference
+from ..comparison import Comparison, ComparisonTable
 from ..cycle import JOHN_DEERE_4276T
-from ..scorecard import Comparison, ComparisonTable
 
 __all__ = ["TABLES", "LISTING", "SEEDS", "BAND_SEED", "PREFILTER_65_SEED", "OneShotTest", "one_shot",
            "campaign", "bands", "prefilter_65", "inertia_from_simulation", "delay_contributions", "table_3_1", "eq_3_5_delay",

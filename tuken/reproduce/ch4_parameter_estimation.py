@@ -53,9 +53,9 @@ import numpy as np
 import scipy.signal
 
 from .. import reference
+from ..comparison import RULES, Comparison, ComparisonTable
+from ..comparison import monte_carlo as monte_carlo_row
 from ..ident import MISOEstimator, identify_step, monte_carlo, poisson_filter_coefficients, step_record, zoh
-from ..scorecard import RULES, Comparison, ComparisonTable
-from ..scorecard import monte_carlo as monte_carlo_row
 
 __all__ = ["TABLES", "LISTING_FILTER_CONSTANTS", "MC_SEEDS", "MC_SAMPLES", "ROUNDING_SAMPLES",
            "TABLE_4_2_LEVELS", "ELS_P0", "TABLE_4_3_LEVELS", "filter_constants_table", "eq_4_20_table",
@@ -479,6 +479,42 @@ TABLES = {
 
 
 # group-level classifications (simulated-cell rows, by construction, borderline) for direct calls too
+def table_identities(n_samples: int = 400, seed: int = 0, lam: float = 1.0, h: float = 0.02) -> dict:
+    """Table 4.1 checked numerically on a random signal with :func:`tuken.ident.derivative_moment`.
+
+    f = G v with G(s) = 1/(s+2)^5 and v seeded white noise held constant between samples,
+    so every derivative f^(i) (i <= 4) and every moment is an exact ZOH computation:
+    M_k[f^(i)] = s^i G/(s+lam)^(k+1) v (the left side of Table 4.1, zero initial state) and
+    f_j^0 = G/(s+lam)^(j+1) v (the moments the right side combines).  Returns
+    ``{(i, k): max |lhs - rhs| / max |lhs|}`` for 0 <= i <= k <= 4 (round-off, ~1e-10)."""
+    from ..ident import derivative_moment
+    if lam <= 0:
+        raise ValueError(f"lam must be positive, got {lam!r}")
+    v = np.random.default_rng(seed).normal(size=n_samples)
+    G = np.poly([-2.0] * 5)
+
+    def through(num, den):
+        # state-space recursion (a direct-form filter with ten poles near z = 1 is ill-conditioned)
+        A, B, C, D = scipy.signal.tf2ss(num, den)
+        Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete((A, B, C, D), h, method="zoh")
+        x = np.zeros(A.shape[0])
+        out = np.empty(v.size)
+        for j, vj in enumerate(v):
+            out[j] = Cd[0] @ x
+            x = Ad @ x + Bd[:, 0] * vj
+        return out
+
+    chain = [np.poly([-lam] * (j + 1)) for j in range(5)]
+    fmom = np.array([through([1.0], np.polymul(G, chain[j])) for j in range(5)])
+    out = {}
+    for k in range(5):
+        for i in range(k + 1):
+            lhs = through(np.r_[1.0, np.zeros(i)], np.polymul(G, chain[k]))
+            rhs = derivative_moment(fmom, i, k, lam)
+            out[(i, k)] = float(np.max(np.abs(lhs - rhs)) / np.max(np.abs(lhs)))
+    return out
+
+
 from ._rules import scored_tables  # noqa: E402
 
 TABLES = scored_tables(TABLES, globals())

@@ -4,9 +4,9 @@ from __future__ import annotations
 from functools import lru_cache
 
 from .. import reference
+from ..comparison import Comparison, ComparisonTable
 from ..cycle import JOHN_DEERE_4276T, denormalize, load_schedule
 from ..epa import _rules_1991
-from ..scorecard import Comparison, ComparisonTable
 
 
 @lru_cache(maxsize=1)

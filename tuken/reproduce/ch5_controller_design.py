@@ -32,8 +32,8 @@ from functools import lru_cache
 import numpy as np
 
 from .. import reference
+from ..comparison import Comparison, ComparisonTable
 from ..design import reproduce_equations, rounding_sensitivity
-from ..scorecard import Comparison, ComparisonTable
 
 __all__ = ["TABLES", "computed", "bands", "SENSITIVITY_SAMPLES", "SENSITIVITY_SEED",
            "safe_controller_table", "safe_feedforward_table", "cancelling_table",

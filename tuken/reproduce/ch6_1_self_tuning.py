@@ -76,7 +76,7 @@ from itertools import permutations
 import numpy as np
 
 from .. import reference
-from ..scorecard import RULES, Comparison, ComparisonTable, campaign_mean, campaign_sd, capped
+from ..comparison import RULES, Comparison, ComparisonTable, campaign_mean, campaign_sd, capped
 from . import ch3_system_modelling as ch3
 
 __all__ = ["TABLES", "SEED", "CAMPAIGNS", "BandTest", "Convergence", "idle_test", "gain_scheduling_bands",
@@ -200,10 +200,6 @@ class Convergence:
     def converged_samples(self) -> int:
         """Samples (50 Hz) after the step until convergence."""
         return int(round(self.converged_s / 0.02))
-
-    def plot(self):
-        from tuken.plots.ch6_1_self_tuning import fig_6_5
-        return fig_6_5(self)
 
 
 @lru_cache(maxsize=8)

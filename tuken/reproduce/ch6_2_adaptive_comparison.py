@@ -51,8 +51,8 @@ from functools import lru_cache
 import numpy as np
 
 from .. import reference
+from ..comparison import RULES, Comparison, ComparisonTable, campaign_mean, campaign_sd
 from ..epa import pooled_t_test_samples
-from ..scorecard import RULES, Comparison, ComparisonTable, campaign_mean, campaign_sd
 
 __all__ = ["TABLES", "SCORECARD", "CAMPAIGNS", "ADAPTIVE", "ADAPTIVE_NO_LOSS", "campaign_values", "campaign_valid", "adaptive_resets",
            "table_6_12", "table_6_13", "ttests", "ttest_rows", "section_6_6", "table_b_1_b_2",

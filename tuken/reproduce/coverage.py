@@ -6,18 +6,17 @@ from __future__ import annotations
 import numpy as np
 
 from .. import reference
-from ..scorecard import Comparison, ComparisonTable
+from ..comparison import Comparison, ComparisonTable
+from .ch4_parameter_estimation import table_identities
 
 
 def table_4_1() -> ComparisonTable:
     """Table 4.1: M_k[d^i f/dt^i] = sum_j C(i,j)(-lam)^j f^0_{k-i+j}, checked on a seeded random signal.
 
     The printed identities are exact; the computed value is the largest relative residual of the
-    identity over 0 <= i <= k <= 4 (``tuken.plots.ch4_parameter_estimation.table_identities``, seed 0), so the item is
+    identity over 0 <= i <= k <= 4 (``tuken.reproduce.ch4_parameter_estimation.table_identities``, seed 0), so the item is
     reproduced when the residual is round-off.
     """
-    from ..plots.ch4_parameter_estimation import table_identities
-
     res = table_identities(seed=0)
     rows = reference.load("4.1").as_dicts()
     out = []

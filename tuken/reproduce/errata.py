@@ -42,7 +42,8 @@ from typing import Callable
 import numpy as np
 
 from .. import reference as ref
-from ..scorecard import Comparison, ComparisonTable
+from ..comparison import Comparison, ComparisonTable
+from ..reference import format_value as _fmt
 
 __all__ = ["KINDS", "CHAPTERS", "Erratum", "Evidence", "ERRATA", "TABLES", "errata", "by_id", "evidence",
            "summary", "ErrataSummary", "counts_by_kind"]
@@ -55,23 +56,6 @@ CHAPTERS = {"3": "Chapter 3: system modelling", "4": "Chapter 4: parameter estim
 
 
 # ----------------------------------------------------------------------------- result objects
-def _fmt(v) -> str:
-    if isinstance(v, (bool, np.bool_)):
-        return str(bool(v))
-    if isinstance(v, (int, np.integer)):
-        return str(int(v))
-    if isinstance(v, (float, np.floating)):
-        v = float(v)
-        if v == 0 or not math.isfinite(v):
-            return str(v)
-        return f"{v:.4g}" if 1e-3 <= abs(v) < 1e5 else f"{v:.3e}"
-    if isinstance(v, complex):
-        return f"{v.real:.4g}{v.imag:+.4g}j"
-    if isinstance(v, (tuple, list, np.ndarray)):
-        return "(" + ", ".join(_fmt(x) for x in v) + ")"
-    return str(v)
-
-
 @dataclass(frozen=True, repr=False)
 class Evidence:
     """Computed evidence for one erratum.

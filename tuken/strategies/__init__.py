@@ -14,13 +14,14 @@ Every strategy has the interface of :class:`tuken.strategies.base.Strategy`:
 ``prepare(cell, rng)``, ``begin(torque0, speed0)``, ``control(sample, r, de, u_prev)``
 and ``observe(sample, u, de)``; :func:`tuken.run.run_cycle` drives them.
 """
+from tuken.cell import Measurement as Sample  # the former name of the read passed to control()
+
 from .adaptive import AdaptiveRegulator
 from .base import (
     STRATEGY_NAMES,
     Action,
     ActuatorLimits,
     RSTLaw,
-    Sample,
     Strategy,
     Timing,
     control_timing,

@@ -46,8 +46,10 @@ from __future__ import annotations
 import cmath
 import math
 
+from tuken.cell import Measurement
+
 from ..ident.rls import ud_quadratic_form, ud_update
-from .base import ENGINE_LIMITS, Action, RSTLaw, Sample, Strategy, Timing
+from .base import ENGINE_LIMITS, Action, RSTLaw, Strategy, Timing
 
 __all__ = ["AdaptiveRegulator", "THETA_EQ_4_35", "zoh2", "control2i", "PoissonMoments", "UDEstimator",
            "safe_design"]
@@ -318,7 +320,7 @@ class AdaptiveRegulator(Strategy):
         return {"R": R, "S": S, "T": T, "b": [b1, b2], "a": [1.0, ad1, ad2],
                 "ff_num": [bd1, bd2], "ff_den": [b1, b2]}, ""
 
-    def control(self, sample: Sample, r: float, de: float, u_prev: float) -> Action:
+    def control(self, sample: Measurement, r: float, de: float, u_prev: float) -> Action:
         if self.t_start is None:
             self.t_start = sample.t
         fallback = self._reset_reason
@@ -353,7 +355,7 @@ class AdaptiveRegulator(Strategy):
         return Action(u=u, u_unlimited=uu, params=params, fallback=fallback)
 
     # ---- per read (50 Hz)
-    def observe(self, sample: Sample, u: float, de: float) -> None:
+    def observe(self, sample: Measurement, u: float, de: float) -> None:
         y = sample.torque_ftlb - self.ave
         ut = self.cmd_hist[self.DELAY_PERIODS]
         us = self.s_hist[self.DELAY_PERIODS]

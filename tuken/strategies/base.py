@@ -3,7 +3,7 @@
 A strategy is prepared once on a test cell (step tests, identification, design -- or
 nothing, for the fixed controller) and then asked for one control action per control
 period by :func:`tuken.run.run_cycle`.  Everything a strategy needs from the cell during
-the cycle comes in a :class:`Sample`; everything it decides goes out as a
+the cycle comes in a :class:`tuken.cell.Measurement`; everything it decides goes out as a
 :class:`Action`.
 
 Timing (``PROGRAM ONESHOT`` / ``PROGRAM ENGINE``): each second of the cycle is split
@@ -28,109 +28,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Sample", "Action", "Timing", "Strategy", "control_timing", "ActuatorLimits", "LostCommandMonitor",
+from tuken.cell import Measurement
+
+__all__ = ["Action", "Timing", "Strategy", "control_timing", "ActuatorLimits", "LostCommandMonitor",
            "RSTLaw", "interp_poly_sets", "STRATEGY_NAMES"]
 
 STRATEGY_NAMES = ("one-shot", "one-shot-cancel", "gain-scheduling", "adaptive", "fixed")
 
 
 # --------------------------------------------------------------------------------------
-# the test cell port
+# data passed between the run loop and a strategy (the read is a tuken.cell.Measurement)
 # --------------------------------------------------------------------------------------
-def default_cell(seed: int = 0, **options):
-    """The default simulated test cell (``tuken.plant.SimulatedTestCell``)."""
-    try:
-        from tuken.plant import SimulatedTestCell
-    except ImportError as exc:
-        raise RuntimeError(f"the simulated test cell is not available ({exc}); "
-                           "pass cell= explicitly") from None
-    return SimulatedTestCell(seed=seed, **options)
-
-
-class _Port:
-    """The few cell operations the run loop and the strategies use.
-
-    Wraps a ``tuken.plant`` test cell; any object that already has these methods is
-    used directly (that is how the tests drive the loop with a known linear cell).
-    """
-
-    def __init__(self, cell):
-        self.cell = cell
-
-    def startup(self):
-        return self.cell.startup()
-
-    def to_idle(self):
-        """Back to idle (1200 rpm, about zero torque) after the step tests (``START``)."""
-        f = getattr(self.cell, "to_idle", None)
-        return f() if callable(f) else self.cell.startup()
-
-    def shutdown(self):
-        try:
-            return self.cell.shutdown()
-        except Exception:  # a shutdown after a safety stop must not raise
-            return None
-
-    def safe_stop(self, reason: str, exc_class=None):
-        """Bring the cell to the safe state without raising (``TestCell.safe_stop``; a cell
-        without one is shut down)."""
-        f = getattr(self.cell, "safe_stop", None)
-        try:
-            if callable(f):
-                kw = {} if exc_class is None else {"exc_class": exc_class}
-                return f(reason, raise_=False, **kw)
-            return self.shutdown()
-        except Exception:  # the safe stop journals its own failures; never mask the cause
-            return None
-
-    def read(self) -> Sample:
-        return self.cell.read()
-
-    def command(self, steps: int):
-        return self.cell.command(int(steps))
-
-    def set_speed_reference(self, rpm: float):
-        return self.cell.set_speed_reference(float(rpm))
-
-    def advance(self, dt: float):
-        self._t_own = getattr(self, "_t_own", 0.0) + float(dt)
-        return self.cell.advance(float(dt))
-
-    def step_tests(self, throttle_step, speed_step, speed_rpm=None):
-        return self.cell.step_tests(throttle_step, speed_step, speed_rpm=speed_rpm)
-
-    def describe(self) -> dict:
-        d = getattr(self.cell, "describe", None)
-        return d() if callable(d) else {"cell": type(self.cell).__name__}
-
-    @property
-    def time_s(self) -> float:
-        t = getattr(self.cell, "time_s", None)
-        # a cell without a clock: the time this port has advanced it
-        return float(t) if t is not None else getattr(self, "_t_own", 0.0)
-
-
-def _port(cell):
-    return cell if isinstance(cell, _Port) else _Port(cell)
-
-
-
-# --------------------------------------------------------------------------------------
-# data passed between the run loop and a strategy
-# --------------------------------------------------------------------------------------
-@dataclass
-class Sample:
-    """One read of the cell (what ``AING`` returns, in engineering units).
-
-    ``speed_rpm``: measured engine speed; ``torque_ftlb``: measured (prefiltered) load
-    torque; ``position_v``: actuator position voltage; ``t``: cell clock (s).
-    """
-    t: float
-    speed_rpm: float
-    torque_ftlb: float
-    position_v: float
-
-
 @dataclass
 class Action:
     """What a strategy decides in one control period.
@@ -483,7 +391,7 @@ class LostCommandMonitor:
         self.events = 0
         self.lost = 0.0
 
-    def check(self, sample: Sample, u_prev: float) -> str:
+    def check(self, sample: Measurement, u_prev: float) -> str:
         if self.c_start is None or not math.isfinite(sample.position_v):
             return ""
         self.hist.append(float(u_prev))
@@ -534,15 +442,15 @@ class Strategy:
         """Reset the loop state; ``torque0`` is the averaged idle torque (``AVE``)."""
         raise NotImplementedError
 
-    def control(self, sample: Sample, r: float, de: float, u_prev: float) -> Action:
+    def control(self, sample: Measurement, r: float, de: float, u_prev: float) -> Action:
         raise NotImplementedError
 
-    def observe(self, sample: Sample, u: float, de: float) -> None:
+    def observe(self, sample: Measurement, u: float, de: float) -> None:
         """Called at every read after ``control`` (default: nothing)."""
         return None
 
     # helpers ----------------------------------------------------------------------
-    def lost_commands(self, sample: Sample, u_prev: float) -> str:
+    def lost_commands(self, sample: Measurement, u_prev: float) -> str:
         """Lost-command check of one control period ('' or the fallback text to report).
 
         Compares the commanded position (``u_prev``: counts sent since the cycle start)

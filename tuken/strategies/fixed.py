@@ -18,6 +18,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from tuken import cell as cells
+from tuken.hardware.simulated import default_cell
+
 from .base import ONESHOT_LIMITS
 from .config import get_config
 from .oneshot import OneShotDesign, _FixedRSTStrategy, identify_cell
@@ -85,16 +88,13 @@ class FixedController(_FixedRSTStrategy):
             out = EQ_4_35
         else:
             if self.design_cell is None:
-                from .base import _port, default_cell
                 opts = {} if cell_model == "physical" else {"model": cell_model}
                 cell = default_cell(seed=self.design_seed, prefilter=1.45, **opts)
             else:
-                from .base import _port
                 cell = self.design_cell()
-            port = _port(cell)
-            port.startup()
-            gp, gd, _ = identify_cell(port, models=self.models, method=self.method, **self.ident_options)
-            port.shutdown()
+            cell.startup()
+            gp, gd, _ = identify_cell(cell, models=self.models, method=self.method, **self.ident_options)
+            cells.shutdown(cell)
             out = (gp, gd)
         _CACHE[key] = out
         return out

@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import ONESHOT_LIMITS, Action, RSTLaw, Sample, Strategy, Timing, control_timing
+from tuken.cell import Measurement
+
+from .base import ONESHOT_LIMITS, Action, RSTLaw, Strategy, Timing, control_timing
 from .config import get_config, listing_observer
 
 __all__ = ["OneShot", "OneShotDesign", "design_from_models", "identify_cell", "DEFAULT_MODELS", "ALL_MODELS"]
@@ -163,7 +165,7 @@ class _FixedRSTStrategy(Strategy):
         self.law = RSTLaw(d.R, d.S, d.T, d.b, d.a, d.kdel, d.ff_num, d.ff_den,
                           offset=torque0, antiwindup=self.antiwindup)
 
-    def control(self, sample: Sample, r: float, de: float, u_prev: float) -> Action:
+    def control(self, sample: Measurement, r: float, de: float, u_prev: float) -> Action:
         blo, bhi = self.limits.bounds(sample.position_v, u_prev, self.c_start)
         u, uu, yhat, em = self.law.step(r, sample.torque_ftlb, de, (blo, bhi))
         return Action(u=u, u_unlimited=uu, params={"y_hat": yhat, "e_m": em},

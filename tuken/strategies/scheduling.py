@@ -37,7 +37,10 @@ import math
 
 import numpy as np
 
-from .base import ONESHOT_LIMITS, Action, RSTLaw, Sample, Strategy, Timing, control_timing, interp_poly_sets
+from tuken.cell import Measurement
+from tuken.poly import dc_gain  # noqa: F401  (re-exported: the gains of the feedforward map)
+
+from .base import ONESHOT_LIMITS, Action, RSTLaw, Strategy, Timing, control_timing, interp_poly_sets
 from .config import get_config
 from .oneshot import SPEED_STEP, OneShotDesign, identify_cell
 
@@ -152,7 +155,7 @@ class GainScheduling(Strategy):
                           antiwindup=self.antiwindup)
         self._last_speed = None
 
-    def control(self, sample: Sample, r: float, de: float, u_prev: float) -> Action:
+    def control(self, sample: Measurement, r: float, de: float, u_prev: float) -> Action:
         sp = sample.speed_rpm
         if self._last_speed is None or abs(sp - self._last_speed) > 0.5:
             R, S, T, b, a, fn, fd = self._params_at(sp)
@@ -188,12 +191,3 @@ def feedforward_map_table(centres, gains, speed0: float, interpolate: bool = Tru
     u = np.concatenate([[0.0], np.cumsum(0.5 * (g[1:] + g[:-1]) * np.diff(de))])
     u -= np.interp(0.0, de, u)
     return de, u
-
-
-def dc_gain(num, den) -> float:
-    """DC gain ``num(1)/den(1)`` of a discrete compensator (coefficients in z^-1 or z,
-    same degree either way at z = 1)."""
-    d = float(np.sum(den))
-    if abs(d) < 1e-12:
-        raise ValueError("feedforward compensator has a pole at z = 1")
-    return float(np.sum(num)) / d
