@@ -24,7 +24,7 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from datetime import timezone
+from datetime import UTC
 from pathlib import Path
 
 import nbformat
@@ -89,7 +89,7 @@ def _cached(cache, nb, newer_than: float):
         return None
     created = record.created
     if created.tzinfo is None:  # jupyter-cache stores naive UTC
-        created = created.replace(tzinfo=timezone.utc)
+        created = created.replace(tzinfo=UTC)
     if created.timestamp() < newer_than:
         return None
     _, merged = cache.merge_match_into_notebook(nb)

@@ -18,9 +18,11 @@ ROOT = Path(__file__).resolve().parent.parent / "tuken"
 #: lowest first.  Entries of one tuple are siblings: neither may import the other.
 LAYERS = (
     ("",),                                          # tuken/__init__.py: the version
+    ("text",),                                      # the number formatter, the provenance splitter
     ("cell", "poly", "reference", "data", "pool"),  # the cell interface and safety stops; polynomials;
                                                     # printed reference data; executors
-    ("cycle",),                                     # the EPA schedule
+    ("schedule",),                                  # the EPA schedule file
+    ("cycle",),                                     # the reference cycle, the engine
     ("epa",),                                       # its validation statistics (Table 5.1, Eqs 6.21-6.22)
     ("plant",),                                     # the simulated engine and dynamometer
     ("hardware",),                                  # the TestCell, its drivers, the safety layer

@@ -338,7 +338,7 @@ class Comparison:
         return d
 
     @classmethod
-    def from_json(cls, d: dict) -> "Comparison":
+    def from_json(cls, d: dict) -> Comparison:
         d = dict(d)
         if isinstance(d.get("printed"), dict):
             from .reference import PrintedNumber

@@ -55,12 +55,12 @@ class Scorecard:
     groups: dict
 
     @classmethod
-    def collect(cls, modules=None) -> "Scorecard":
+    def collect(cls, modules=None) -> Scorecard:
         """Run every registered reproduction (minutes; :func:`collect_cached` reuses a stored run)."""
         return cls(all_tables(modules or MODULES))
 
     @classmethod
-    def cached(cls, refresh: bool = False) -> "Scorecard":
+    def cached(cls, refresh: bool = False) -> Scorecard:
         """:func:`collect_cached`: computed once per package version, then read from disk."""
         return collect_cached(refresh)
 
@@ -121,7 +121,7 @@ class Scorecard:
                 for name, t in self.groups.items()}
 
     @classmethod
-    def from_json(cls, data: dict) -> "Scorecard":
+    def from_json(cls, data: dict) -> Scorecard:
         return cls({name: ComparisonTable(g["title"], tuple(Comparison.from_json(r) for r in g["rows"]), g["note"])
                     for name, g in data.items()})
 

@@ -48,7 +48,7 @@ class SmithPredictor:
         self.reset()
 
     @classmethod
-    def from_tf(cls, plant, h: float | None = None, offset: float = 0.0) -> "SmithPredictor":
+    def from_tf(cls, plant, h: float | None = None, offset: float = 0.0) -> SmithPredictor:
         """Predictor for a python-control plant: discrete, or continuous sampled by the ZOH at
         ``h`` with its ``delay_s`` attribute split into whole samples (the delay line) and a
         fraction (kept in the model), see :func:`tuken.design.plant_polynomials`.

@@ -19,7 +19,7 @@ from .safety import SafetyLimits
 __all__ = ["SimulatedTestCell", "emulated_test_cell", "default_cell"]
 
 
-def default_cell(seed: int = 0, **options) -> "SimulatedTestCell":
+def default_cell(seed: int = 0, **options) -> SimulatedTestCell:
     """The default test cell of a run: the simulated cell with ``seed``.
 
     Parameters

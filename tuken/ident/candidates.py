@@ -217,7 +217,7 @@ class StepIdentification:
         ax.set_xlabel("time (s)")
         ax.set_ylabel("output change")
         ax.set_title(f"One-shot identification ({self.method}); selected: "
-                     f"{'none' if self.best is None else 'model %d' % self.best.model}")
+                     f"{'none' if self.best is None else f'model {self.best.model:d}'}")
         ax.legend(fontsize=7)
         return fig
 

@@ -136,7 +136,7 @@ class PlantParameters:
         if self.gov_k_n_m - self.gov_m_kg * self.gov_lam * wg * wg <= 0:
             raise ValueError("governor effective stiffness K - m*lam*w_g^2 must stay positive up to 3200 rpm")
 
-    def replace(self, **changes) -> "PlantParameters":
+    def replace(self, **changes) -> PlantParameters:
         """A copy with some parameters changed (a different engine)."""
         return replace(self, **changes)
 
@@ -144,7 +144,7 @@ class PlantParameters:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, d: dict) -> "PlantParameters":
+    def from_dict(cls, d: dict) -> PlantParameters:
         names = {f.name for f in fields(cls)}
         unknown = set(d) - names
         if unknown:

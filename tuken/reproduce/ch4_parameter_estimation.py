@@ -180,8 +180,8 @@ def table_4_2_table(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> Com
     for r in t.as_dicts():
         i = TABLE_4_2_LEVELS.index(int(r["NSR"]))
         method = "pmf" if r["method"] == "CMI" else "els"
-        why = ("PMF LS, lam = 1, FOH output filters, N = %d, NSR = var(e)/var(u)" % n_samples if method == "pmf"
-               else "recursive ELS (Eqs 4.21-4.24), P(0) = 1e10, N = %d, NSR = var(e)/var(u)" % n_samples)
+        why = (f"PMF LS, lam = 1, FOH output filters, N = {n_samples:d}, NSR = var(e)/var(u)" if method == "pmf"
+               else f"recursive ELS (Eqs 4.21-4.24), P(0) = 1e10, N = {n_samples:d}, NSR = var(e)/var(u)")
         rows += _mc_rows("Table 4.2", f"{r['method']} NSR {r['NSR']}%", r, mc.mean[method][i], mc.std[method][i],
                          len(mc.seeds), why)
     return ComparisonTable(f"Table 4.2: PMF vs ELS, seeded Monte Carlo (seeds {list(mc.seeds)}, N = {n_samples})",
@@ -203,7 +203,7 @@ def table_4_3_table(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> Com
             mean, std = mc3.mean["pmf"][i], mc3.std["pmf"][i]
             label = f"NSR {r['NSR']}% tau {r['tau']} s"
         rows += _mc_rows("Table 4.3", label, r, mean, std, len(mc3.seeds),
-                         "PMF LS (FOH output), coloured noise scaled to var(u), N = %d" % n_samples)
+                         f"PMF LS (FOH output), coloured noise scaled to var(u), N = {n_samples:d}")
     return ComparisonTable(f"Table 4.3: PMF in coloured noise, seeded Monte Carlo (seeds {list(mc3.seeds)}, "
                            f"N = {n_samples})", tuple(rows),
                            note=RULES["monte-carlo"])

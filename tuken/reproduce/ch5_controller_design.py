@@ -27,7 +27,7 @@ misprint; F6 the safe plant is ENGINE's hard-coded one; F9 Eqs 6.18-6.20 impossi
 """
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
 
@@ -52,7 +52,7 @@ def computed() -> dict:
     return reproduce_equations()
 
 
-@lru_cache(maxsize=None)
+@cache
 def bands(key: str) -> dict:
     """Seeded rounding-sensitivity ranges of design group ``key`` (cached)."""
     return rounding_sensitivity(key, n_samples=SENSITIVITY_SAMPLES, seed=SENSITIVITY_SEED)

@@ -49,7 +49,7 @@ def campaign_results_name(strategy: str, prefilter: float | None = None, variant
     return name
 
 
-def save_campaign_results(result: "Campaign", directory=None, *, prefilter: float | None = None,
+def save_campaign_results(result: Campaign, directory=None, *, prefilter: float | None = None,
                           cell_options: dict | None = None, strategy_options: dict | None = None) -> Path:
     """Store a campaign in the results cache and return the file written.
 

@@ -78,7 +78,7 @@ class Campaign:
                                     float(v.std(ddof=1)) if v.size > 1 else math.nan, int(v.size))
         return out
 
-    def compare(self, other: "Campaign", alpha: float = 0.10) -> list[TTestRow]:
+    def compare(self, other: Campaign, alpha: float = 0.10) -> list[TTestRow]:
         """Student's t (Eqs 6.21-6.22, ``tuken.epa.pooled_t_test``) for every item,
         at the ten per cent level of Section 6.4."""
         a, b = self.stats(), other.stats()
