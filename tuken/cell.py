@@ -103,13 +103,30 @@ class Cell(Protocol):
         """Read speed, torque and actuator position."""
 
     def command(self, steps: int):
-        """Relative actuator command (steps; positive opens the throttle)."""
+        """Relative actuator command.
+
+        Parameters
+        ----------
+        steps : int
+            Steps; positive opens the throttle.
+        """
 
     def set_speed_reference(self, rpm: float):
-        """Dynamometer speed reference (rpm)."""
+        """Dynamometer speed reference.
+
+        Parameters
+        ----------
+        rpm : float
+        """
 
     def advance(self, dt: float) -> None:
-        """Let ``dt`` seconds pass (a simulation steps, hardware sleeps)."""
+        """Let time pass (a simulation steps, hardware sleeps).
+
+        Parameters
+        ----------
+        dt : float
+            Seconds, >= 0.
+        """
 
     def startup(self):
         """``START``: idle speed, engine firing (Appendix C)."""
@@ -118,7 +135,22 @@ class Cell(Protocol):
         """``STOP``: close the rack, stop the dynamometer (Appendix C)."""
 
     def step_tests(self, throttle_step, speed_step, speed_rpm=None):
-        """``IDENT``: the throttle and the speed step test; returns the two records."""
+        """``IDENT``: the throttle and the speed step test.
+
+        Parameters
+        ----------
+        throttle_step : float
+            Throttle step (actuator steps).
+        speed_step : float
+            Speed-reference step (rpm).
+        speed_rpm : float, optional
+            Base speed (default idle).
+
+        Returns
+        -------
+        tuple
+            ``(throttle_record, speed_record)``, each with ``y``, ``step_index`` and ``h``.
+        """
 
 
 def to_idle(cell):

@@ -70,14 +70,35 @@ class StepTorqueMap:
             raise ValueError("bounds_rpm must increase")
 
     def factor(self, rpm) -> np.ndarray:
-        """ft-lb per per cent of torque at ``rpm`` (array or scalar)."""
+        """ft-lb per per cent of torque at a speed (``PROGRAM ONESHOT``'s step table).
+
+        Parameters
+        ----------
+        rpm : float or array_like
+            Engine speed (rpm).
+
+        Returns
+        -------
+        numpy.ndarray
+        """
         rpm = np.asarray(rpm, dtype=float)
         idx = np.searchsorted(np.asarray(self.bounds_rpm), rpm, side="right")
         table = np.append(np.asarray(self.ftlb_per_pct), self.above_ftlb_per_pct)
         return table[idx]
 
     def max_torque_ftlb(self, rpm) -> np.ndarray:
-        """Maximum (100 %) torque in ft-lb at ``rpm``."""
+        """Maximum (100 %) torque at a speed.
+
+        Parameters
+        ----------
+        rpm : float or array_like
+            Engine speed (rpm).
+
+        Returns
+        -------
+        numpy.ndarray
+            ft-lb.
+        """
         return 100.0 * self.factor(rpm)
 
     @property
@@ -86,7 +107,18 @@ class StepTorqueMap:
         return 100.0 * max(max(self.ftlb_per_pct), self.above_ftlb_per_pct)
 
     def peak_power_bhp(self, lo_rpm: float, hi_rpm: float) -> float:
-        """Largest T*N/5252 over [lo_rpm, hi_rpm] (the supremum at each step's upper edge)."""
+        """Largest ``T*N/5252`` over a speed range (the supremum at each step's upper edge).
+
+        Parameters
+        ----------
+        lo_rpm, hi_rpm : float
+            The range (rpm).
+
+        Returns
+        -------
+        float
+            bhp.
+        """
         edges = [lo_rpm, hi_rpm] + [b for b in self.bounds_rpm if lo_rpm < b <= hi_rpm]
         best = 0.0
         for e in edges:
@@ -110,9 +142,32 @@ class LinearTorqueMap:
             raise ValueError("map speeds must increase")
 
     def max_torque_ftlb(self, rpm) -> np.ndarray:
+        """Maximum (100 %) torque at a speed, interpolated linearly between the map points.
+
+        Parameters
+        ----------
+        rpm : float or array_like
+            Engine speed (rpm).
+
+        Returns
+        -------
+        numpy.ndarray
+            ft-lb.
+        """
         return np.interp(np.asarray(rpm, dtype=float), self.rpm, self.torque_ftlb)
 
     def factor(self, rpm) -> np.ndarray:
+        """ft-lb per per cent of torque at a speed.
+
+        Parameters
+        ----------
+        rpm : float or array_like
+            Engine speed (rpm).
+
+        Returns
+        -------
+        numpy.ndarray
+        """
         return self.max_torque_ftlb(rpm) / 100.0
 
     @property
@@ -120,6 +175,18 @@ class LinearTorqueMap:
         return float(max(self.torque_ftlb))
 
     def peak_power_bhp(self, lo_rpm: float, hi_rpm: float) -> float:
+        """Largest ``T*N/5252`` over a speed range (on a 2001-point grid).
+
+        Parameters
+        ----------
+        lo_rpm, hi_rpm : float
+            The range (rpm).
+
+        Returns
+        -------
+        float
+            bhp.
+        """
         n = np.linspace(lo_rpm, hi_rpm, 2001)
         return float(np.max(self.max_torque_ftlb(n) * n / FTLB_RPM_PER_BHP))
 
@@ -183,14 +250,53 @@ class EngineSpec:
         return self.inertia_ftlb_per_rpm * 60.0 / math.pi
 
     def speed_rpm(self, speed_pct) -> np.ndarray:
-        """Eq 5.1: actual rpm from per cent speed."""
+        """Eq 5.1: actual speed from per cent speed.
+
+        Parameters
+        ----------
+        speed_pct : float or array_like
+            Per cent of (rated - idle) above idle.
+
+        Returns
+        -------
+        numpy.ndarray
+            rpm.
+        """
         return self.idle_rpm + np.asarray(speed_pct, dtype=float) * self.rpm_per_pct
 
     def max_torque_ftlb(self, rpm) -> np.ndarray:
+        """Maximum torque of the engine's map at a speed.
+
+        Parameters
+        ----------
+        rpm : float or array_like
+            Engine speed (rpm).
+
+        Returns
+        -------
+        numpy.ndarray
+            ft-lb.
+        """
         return self.torque_map.max_torque_ftlb(rpm)
 
     def epa_motoring_ftlb(self, rpm) -> np.ndarray:
-        """Section 5.1: motoring torque interpolated linearly between idle and rated speed."""
+        """Section 5.1: motoring torque interpolated linearly between idle and rated speed.
+
+        Parameters
+        ----------
+        rpm : float or array_like
+            Engine speed (rpm).
+
+        Returns
+        -------
+        numpy.ndarray
+            ft-lb (negative).
+
+        Raises
+        ------
+        ValueError
+            If the engine has no motoring torques at idle and rated speed.
+        """
         if self.motoring_idle_ftlb is None or self.motoring_rated_ftlb is None:
             raise ValueError(
                 f"engine {self.name!r} has no motoring torques at idle and rated speed; "
@@ -226,11 +332,28 @@ JOHN_DEERE_4276T = EngineSpec(
 # the denormalised cycle
 # --------------------------------------------------------------------------------------
 def positive_work_bhp_hr(time_s, speed_rpm, torque_ftlb) -> float:
-    """Positive brake work in bhp-hr: sum of max(0, T*N/5252) over the records times dt/3600.
+    """Positive brake work: the sum of ``max(0, T*N/5252)`` over the records times ``dt/3600``.
 
     Records are assumed equally spaced (the step is taken from ``time_s``); this is the rectangle
     rule the dissertation's 5.46 bhp-hr implies (the cycle starts and ends at zero power, so the
     trapezoid rule gives the same number).
+
+    Parameters
+    ----------
+    time_s : array_like
+        Record times (s).
+    speed_rpm, torque_ftlb : array_like
+        Speed (rpm) and engine torque (ft-lb) per record.
+
+    Returns
+    -------
+    float
+        bhp-hr.
+
+    Raises
+    ------
+    ValueError
+        With fewer than two records.
     """
     t = np.asarray(time_s, dtype=float)
     if t.size < 2:
@@ -271,10 +394,22 @@ class ReferenceCycle:
         return self.speed_rpm * self.torque_ftlb / FTLB_RPM_PER_BHP
 
     def reference_work_bhp_hr(self) -> float:
-        """Positive reference work (bhp-hr); Section 5.1 states 5.46 bhp-hr for the John Deere engine."""
+        """Positive reference work (Section 5.1 states 5.46 bhp-hr for the John Deere engine).
+
+        Returns
+        -------
+        float
+            bhp-hr.
+        """
         return positive_work_bhp_hr(self.time_s, self.speed_rpm, self.torque_ftlb)
 
     def summary(self) -> dict:
+        """Records, duration, motoring records, speed and torque ranges and the reference work.
+
+        Returns
+        -------
+        dict
+        """
         return {
             "engine": self.engine.name,
             "records": len(self),
@@ -286,7 +421,22 @@ class ReferenceCycle:
         }
 
     def segment(self, start_s: float, stop_s: float) -> ReferenceCycle:
-        """The records with start_s <= time_s < stop_s (a shortened cycle for quick runs)."""
+        """A shortened cycle for quick runs.
+
+        Parameters
+        ----------
+        start_s, stop_s : float
+            The records with ``start_s <= time_s < stop_s``.
+
+        Returns
+        -------
+        ReferenceCycle
+
+        Raises
+        ------
+        ValueError
+            If no record lies in the range.
+        """
         sel = (self.time_s >= start_s) & (self.time_s < stop_s)
         if not sel.any():
             raise ValueError(f"no records in [{start_s}, {stop_s})")
@@ -294,7 +444,12 @@ class ReferenceCycle:
                               self.load_torque_ftlb[sel], self.motoring[sel], self.engine, None)
 
     def plot(self):
-        """Figure 5.1 in engine units: reference speed, engine torque and load-torque reference."""
+        """Figure 5.1 in engine units: reference speed, engine torque and load-torque reference.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         import matplotlib.pyplot as plt
 
         fig, axes = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
@@ -340,14 +495,31 @@ def denormalize(schedule: Schedule | None = None, engine: EngineSpec = JOHN_DEER
     """Turn a normalised schedule into the reference cycle of one engine.
 
     Speed by Eq 5.1; torque as per cent of the engine's maximum torque at the *reference* speed;
-    closed-rack motoring records at ``engine.motoring_ftlb`` (``motoring="listing"``, the
-    listing's -20 ft-lb) or at the EPA interpolation between idle and rated motoring torque
-    (``motoring="epa"``, Section 5.1).  The load-torque reference subtracts the inertia torque
-    ``engine.inertia_ftlb_per_rpm * (N[j+1] - N[j-1])`` (loop 994 of ``PROGRAM ONESHOT``;
-    ``inertia_rule`` selects the listing's skip rule or a plain central difference).
+    closed-rack motoring records at ``engine.motoring_ftlb`` or at the EPA interpolation between
+    idle and rated motoring torque (Section 5.1).  The load-torque reference subtracts the inertia
+    torque ``engine.inertia_ftlb_per_rpm * (N[j+1] - N[j-1])`` (loop 994 of ``PROGRAM ONESHOT``).
+    The listing sets the motoring torque for any record whose scaled torque is negative; in the
+    normalised table only the "M" records are negative, so the two are the same here.
 
-    Note: the listing sets the motoring torque for any record whose scaled torque is negative;
-    in the normalised table only the "M" records are negative, so the two are the same here.
+    Parameters
+    ----------
+    schedule : Schedule, optional
+        Default: the shipped schedule (:func:`load_schedule`).
+    engine : EngineSpec
+        Default the John Deere 4276T.
+    motoring : str
+        ``"listing"`` (the listing's -20 ft-lb) or ``"epa"``.
+    inertia_rule : str
+        ``"listing"`` (the listing's skip rule) or ``"central"`` (a plain central difference).
+
+    Returns
+    -------
+    ReferenceCycle
+
+    Raises
+    ------
+    ValueError
+        For an unknown rule.
     """
     if schedule is None:
         schedule = load_schedule()
@@ -378,10 +550,28 @@ def engine_torque_from_load(load_torque_ftlb, speed_rpm, engine: EngineSpec = JO
                             reference: ReferenceCycle | None = None) -> np.ndarray:
     """Estimate engine torque from measured load torque and measured speed (1 Hz records).
 
-    The inverse of the load-torque reference: T_engine[j] = T_load[j] + c*(N[j+1] - N[j-1]),
-    as ``PROGRAM ONESHOT`` does when it writes its output file (loop 39).  If ``reference`` is
-    given, the listing's rule is followed exactly: no correction on records where the reference
-    speed does not change forward or the reference is motoring.
+    The inverse of the load-torque reference: ``T_engine[j] = T_load[j] + c*(N[j+1] - N[j-1])``,
+    as ``PROGRAM ONESHOT`` does when it writes its output file (loop 39).
+
+    Parameters
+    ----------
+    load_torque_ftlb, speed_rpm : array_like
+        Measured load torque (ft-lb) and speed (rpm), equal lengths.
+    engine : EngineSpec
+        Gives the inertia coefficient ``c``.
+    reference : ReferenceCycle, optional
+        If given, the listing's rule is followed exactly: no correction on records where the
+        reference speed does not change forward or the reference is motoring.
+
+    Returns
+    -------
+    numpy.ndarray
+        Engine torque (ft-lb).
+
+    Raises
+    ------
+    ValueError
+        If the lengths differ.
     """
     load = np.asarray(load_torque_ftlb, dtype=float)
     speed = np.asarray(speed_rpm, dtype=float)

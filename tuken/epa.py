@@ -55,6 +55,11 @@ class RegressionResult:
     se_dof: str = "n-1"
 
     def as_dict(self) -> dict:
+        """Returns
+        -------
+        dict
+            ``m``, ``b``, ``se``, ``r2``, ``n``, ``se_dof``.
+        """
         return {"m": self.m, "b": self.b, "se": self.se, "r2": self.r2, "n": self.n, "se_dof": self.se_dof}
 
 
@@ -73,8 +78,22 @@ def regression(x, y, *, se_dof: str = "n-1") -> RegressionResult:
     A constant feedback (Σ (y-ȳ)² = 0) has no correlation with the reference: r² = 0 (it
     fails the r² limit; it was 1, a pass, before).
 
-    Raises ValueError for fewer than 3 points, unequal lengths, input that is not
-    one-dimensional, NaN or infinite values, or a constant reference.
+    Parameters
+    ----------
+    x, y : array_like
+        Reference and feedback, one-dimensional, equal lengths, at least 3 points.
+    se_dof : str
+        ``"n-1"`` (Eq 5.4) or ``"n-2"``.
+
+    Returns
+    -------
+    RegressionResult
+
+    Raises
+    ------
+    ValueError
+        For fewer than 3 points, unequal lengths, input that is not one-dimensional, NaN or
+        infinite values, or a constant reference.
     """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -195,6 +214,12 @@ class ValidationItem:
         return f"{self.quantity} {_STAT_NAMES.get(self.statistic, self.statistic)}"
 
     def limit_text(self) -> str:
+        """The item's limits as text (``"±0.03"``, ``"0.97 to 1.03"``, ``"≤ 100 rpm"``).
+
+        Returns
+        -------
+        str
+        """
         u = f" {self.unit}" if self.unit else ""
         if self.low is not None and self.high is not None:
             if self.low == -self.high:
@@ -207,6 +232,11 @@ class ValidationItem:
         return "–"
 
     def as_dict(self) -> dict:
+        """Returns
+        -------
+        dict
+            ``quantity``, ``statistic``, ``value``, ``low``, ``high``, ``unit``, ``passed``, ``basis``.
+        """
         return {"quantity": self.quantity, "statistic": self.statistic, "value": self.value,
                 "low": self.low, "high": self.high, "unit": self.unit, "passed": self.passed,
                 "basis": self.basis}
@@ -259,12 +289,37 @@ class ValidationReport:
         return self.work_bhp_hr / self.reference_work_bhp_hr - 1.0
 
     def item(self, quantity: str, statistic: str) -> ValidationItem:
+        """One item of the report.
+
+        Parameters
+        ----------
+        quantity : str
+            ``"speed"``, ``"torque"`` or ``"power"`` (or ``"work"``).
+        statistic : str
+            ``"se"``, ``"m"``, ``"r2"`` or ``"b"``.
+
+        Returns
+        -------
+        ValidationItem
+
+        Raises
+        ------
+        KeyError
+            If the report has no such item.
+        """
         for i in self.items:
             if i.quantity == quantity and i.statistic == statistic:
                 return i
         raise KeyError((quantity, statistic))
 
     def as_dict(self) -> dict:
+        """The report, JSON-ready.
+
+        Returns
+        -------
+        dict
+            Rules, verdict, items, regressions, work, time shift, omitted points and notes.
+        """
         return {
             "rules": self.rules,
             "verdict": self.verdict,
@@ -280,6 +335,12 @@ class ValidationReport:
         }
 
     def to_text(self) -> str:
+        """The report as a text table: value, limit and result per item, the work check, the verdict.
+
+        Returns
+        -------
+        str
+        """
         lines = [f"EPA transient-cycle validation ({self.rules})"]
         if self.time_shift_s:
             lines.append(f"feedback shifted by {self.time_shift_s:+.2f} s")
@@ -410,6 +471,16 @@ def validate(reference, measured, rules: str = "1991-hot", *, engine: EngineSpec
     (1065.602(j)) and the omissions above.  Brake power is T*N/5252 for both reference and
     feedback.  Work is the positive work of each trace (bhp-hr); the 1991 rules require the
     actual work within +5 % / -15 % of the reference work; under 1065 it is reported only.
+
+    Returns
+    -------
+    ValidationReport
+
+    Raises
+    ------
+    ValueError
+        For an unknown rule set, unequal lengths, a measured time axis that does not match the
+        reference, a reversed or non-finite reference.
     """
     if rules not in RULE_SETS:
         raise ValueError(f"unknown rule set {rules!r}; choose one of {RULE_SETS}")
@@ -502,8 +573,22 @@ def slope_contributions(x, y) -> np.ndarray:
 
     exactly.  A record lowers the slope when its feedback falls short of a reference above
     the mean, or overshoots one below it.  Summing ``c`` over groups of records (motoring,
-    speed ramps, high speed ...) shows where a slope below 1 comes from.  Raises
-    ValueError like :func:`regression`.
+    speed ramps, high speed ...) shows where a slope below 1 comes from.
+
+    Parameters
+    ----------
+    x, y : array_like
+        Reference and feedback.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``c``, one value per record.
+
+    Raises
+    ------
+    ValueError
+        Like :func:`regression`.
     """
     x = np.asarray(x, dtype=float).ravel()
     y = np.asarray(y, dtype=float).ravel()
@@ -533,18 +618,57 @@ class TTestResult:
     p_value: float
 
     def significant(self, alpha: float = 0.10) -> bool:
-        """Section 6.4 compares at the ten per cent level (two-sided)."""
+        """Whether the difference is significant (two-sided).
+
+        Parameters
+        ----------
+        alpha : float
+            Level; Section 6.4 compares at ten per cent.
+
+        Returns
+        -------
+        bool
+        """
         return self.p_value < alpha
 
     def critical_t(self, alpha: float = 0.10) -> float:
+        """The two-sided critical value of Student's t at ``dof`` degrees of freedom.
+
+        Parameters
+        ----------
+        alpha : float
+            Level.
+
+        Returns
+        -------
+        float
+        """
         return float(stats.t.ppf(1 - alpha / 2, self.dof))
 
 
 def pooled_t_test(mean1: float, sd1: float, n1: int, mean2: float, sd2: float, n2: int) -> TTestResult:
-    """t = |x̄1 - x̄2| / σ_d with the pooled σ_d of Eq 6.22.
+    """Student's t of two means, ``t = |x̄1 - x̄2| / σ_d``, with the pooled σ_d of Eq 6.22.
 
-    σ_d = sqrt( (σ1²(n1-1) + σ2²(n2-1)) / (n1+n2-2) · (n1+n2)/(n1 n2) ),  dof = n1+n2-2.
-    ``sd1``/``sd2`` are sample standard deviations (divisor n-1).
+    σ_d = sqrt( (σ1²(n1-1) + σ2²(n2-1)) / (n1+n2-2) · (n1+n2)/(n1 n2) ),  dof = n1+n2-2 (Eq 6.21).
+
+    Parameters
+    ----------
+    mean1, sd1 : float
+        Mean and sample standard deviation (divisor n-1) of group 1.
+    n1 : int
+        Its size (at least 2).
+    mean2, sd2, n2
+        The same for group 2.
+
+    Returns
+    -------
+    TTestResult
+        ``t``, ``sigma_d``, ``dof`` and the two-sided ``p_value``.
+
+    Raises
+    ------
+    ValueError
+        For a non-finite mean or SD, a negative SD, or a group smaller than 2.
     """
     for name, v in (("mean1", mean1), ("sd1", sd1), ("mean2", mean2), ("sd2", sd2)):
         if not math.isfinite(v):
@@ -566,7 +690,17 @@ def pooled_t_test(mean1: float, sd1: float, n1: int, mean2: float, sd2: float, n
 
 
 def pooled_t_test_samples(a: Sequence[float], b: Sequence[float]) -> TTestResult:
-    """Eqs 6.21-6.22 from raw samples (sample standard deviations, ddof=1)."""
+    """Eqs 6.21-6.22 from raw samples (sample standard deviations, ddof=1).
+
+    Parameters
+    ----------
+    a, b : sequence of float
+        The two groups.
+
+    Returns
+    -------
+    TTestResult
+    """
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
     return pooled_t_test(float(a.mean()), float(a.std(ddof=1)), a.size,

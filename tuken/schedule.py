@@ -33,7 +33,17 @@ SHIPPED_SCHEDULE = "hd_ftp_reconstructed.csv"
 
 
 class CycleFileError(ValueError):
-    """A cycle file could not be read. The message names the file, the line and the problem."""
+    """A cycle file could not be read. The message names the file, the line and the problem.
+
+    Parameters
+    ----------
+    path : str
+        The file.
+    line : int or None
+        Its line (1-based), None for the file as a whole.
+    problem : str
+        What is wrong.
+    """
 
     def __init__(self, path: str, line: int | None, problem: str):
         self.path = path
@@ -74,7 +84,14 @@ class Schedule:
         return float(len(self))
 
     def summary(self) -> dict:
-        """Counts a reader checks first: records, motoring records, idle records, ranges."""
+        """Counts a reader checks first.
+
+        Returns
+        -------
+        dict
+            ``source``, ``records``, ``duration_s``, ``motoring_records``, ``idle_records`` and the
+            speed and torque ranges (per cent).
+        """
         idle = (self.speed_pct == 0) & (np.nan_to_num(self.torque_pct) == 0) & ~self.motoring
         return {
             "source": self.source,
@@ -89,8 +106,17 @@ class Schedule:
     def plot(self, ax=None, motoring_value: float = -10.0):
         """Figure 5.1: the normalised speed and torque trajectories.
 
-        As in the dissertation, closed-rack motoring records are drawn at ``motoring_value``
-        (-10 %) "for clarity".  Returns the matplotlib Figure.
+        Parameters
+        ----------
+        ax : sequence of two matplotlib Axes, optional
+            Where to draw (default a new figure).
+        motoring_value : float
+            As in the dissertation, closed-rack motoring records are drawn at this torque
+            (-10 %) "for clarity".
+
+        Returns
+        -------
+        matplotlib.figure.Figure
         """
         import matplotlib.pyplot as plt
 
@@ -194,6 +220,10 @@ def load_schedule(path: str | Path | None = None, *, expected_records: int | Non
         :data:`TORQUE_PCT_RANGE` or negative on a record that is not motoring, a record count
         other than ``expected_records``, or an unknown motoring mark.  The message names the
         file and line.
+
+    Returns
+    -------
+    Schedule
     """
     text, src = _read_text(path)
     lines = text.splitlines()

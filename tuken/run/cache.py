@@ -20,9 +20,24 @@ CACHE_VARIANTS = {(("serial_loss", True),): "serial-loss", (("config", "robust")
 
 
 def campaign_variant(strategy_options: dict | None) -> str | None:
-    """Name suffix of a cached configuration: None for the defaults, ``"serial-loss"`` for
-    ``{"serial_loss": True}`` (the adaptive regulator under Table 6.12's conditions).
-    Raises ValueError for options the cache does not hold."""
+    """Name suffix of a cached strategy configuration.
+
+    Parameters
+    ----------
+    strategy_options : dict or None
+        Keyword arguments of the strategy.
+
+    Returns
+    -------
+    str or None
+        None for the defaults, ``"serial-loss"`` for ``{"serial_loss": True}`` (the adaptive
+        regulator under Table 6.12's conditions), ``"robust"`` for ``{"config": "robust"}``.
+
+    Raises
+    ------
+    ValueError
+        For options the cache does not hold (:data:`CACHE_VARIANTS`).
+    """
     opts = tuple(sorted((strategy_options or {}).items()))
     if not opts:
         return None
@@ -33,10 +48,31 @@ def campaign_variant(strategy_options: dict | None) -> str | None:
 
 def campaign_results_name(strategy: str, prefilter: float | None = None, variant: str | None = None,
                           cell: str | None = None) -> str:
-    """``campaign_<strategy>``, plus ``_<variant>`` (e.g. ``_serial-loss``),
-    ``_prefilter<x>`` (x as in ``6.5``) and ``_identified`` (the cell built from the
-    dissertation's identified models; ``cell="physical"`` or None adds nothing) for the
-    other cached configurations."""
+    """File stem of a cached campaign.
+
+    Parameters
+    ----------
+    strategy : str
+        Strategy name (``"one-shot"``, ...).
+    prefilter : float, optional
+        Torque prefilter (rad/s); 1.45 (the default cell) or None adds nothing, otherwise
+        ``_prefilter<x>`` (x as in ``6.5``).
+    variant : str, optional
+        :func:`campaign_variant` suffix (``_serial-loss``, ``_robust``).
+    cell : str, optional
+        ``"identified"`` adds ``_identified`` (the cell built from the dissertation's identified
+        models); ``"physical"`` or None adds nothing.
+
+    Returns
+    -------
+    str
+        ``campaign_<strategy>[_<variant>][_prefilter<x>][_identified]``.
+
+    Raises
+    ------
+    ValueError
+        For another ``cell``.
+    """
     name = f"campaign_{strategy}"
     if variant:
         name += f"_{variant}"
@@ -51,14 +87,35 @@ def campaign_results_name(strategy: str, prefilter: float | None = None, variant
 
 def save_campaign_results(result: Campaign, directory=None, *, prefilter: float | None = None,
                           cell_options: dict | None = None, strategy_options: dict | None = None) -> Path:
-    """Store a campaign in the results cache and return the file written.
+    """Store a campaign in the results cache.
 
     The JSON holds the package version, strategy, seeds, the cell variant (the options of
     the default cell plus what the cell reported of itself), the strategy options, the
-    number of valid tests, the Table 6.5-style statistics and, per run, every regression
-    item, validity, reasons, stop time and timings.  ``directory`` defaults to
-    ``tuken/data/results``; the file name is :func:`campaign_results_name`.  Only the
-    default strategy options and the :data:`CACHE_VARIANTS` are stored (ValueError otherwise).
+    number of valid tests, the Table 6.5-style statistics and one
+    :meth:`~tuken.run.CycleRun.record` per run.
+
+    Parameters
+    ----------
+    result : Campaign
+    directory : path, optional
+        Default ``tuken/data/results``.
+    prefilter : float, optional
+        Prefilter of the cell (rad/s); default the one in ``cell_options``.
+    cell_options, strategy_options : dict, optional
+        What the campaign ran with; only the default strategy options and the
+        :data:`CACHE_VARIANTS` are stored.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written (``<directory>/<campaign_results_name(...)>.json``).
+
+    Raises
+    ------
+    TypeError
+        If ``result`` is not a :class:`Campaign`.
+    ValueError
+        For strategy options the cache does not hold.
     """
     if not isinstance(result, Campaign):
         raise TypeError(f"result must be a tuken.run.Campaign, got {type(result).__name__}")
@@ -94,9 +151,28 @@ def save_campaign_results(result: Campaign, directory=None, *, prefilter: float 
 
 
 def load_campaign_results(name: str, directory=None) -> dict:
-    """A cached campaign by name: ``"one-shot"``, ``"campaign_one-shot"``,
-    ``"fixed_prefilter6.5"`` ... (see :func:`save_campaign_results`).  Returns the dict
-    stored; raises FileNotFoundError naming the cached campaigns if there is none."""
+    """A cached campaign by name.
+
+    Parameters
+    ----------
+    name : str
+        ``"one-shot"``, ``"campaign_one-shot"``, ``"fixed_prefilter6.5"`` ... (see
+        :func:`save_campaign_results`; ``.json`` may be given).
+    directory : path, optional
+        Default ``tuken/data/results``.
+
+    Returns
+    -------
+    dict
+        The stored document.
+
+    Raises
+    ------
+    TypeError
+        If ``name`` is not a non-empty string.
+    FileNotFoundError
+        Naming the cached campaigns, if there is no such file.
+    """
     if not isinstance(name, str) or not name:
         raise TypeError("name must be a non-empty string")
     d = Path(directory) if directory is not None else RESULTS_DIR

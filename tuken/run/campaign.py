@@ -66,10 +66,37 @@ class Campaign:
         return tuple((r.seed, r.abort_reason) for r in self.runs if r.strategy_info.get("task_failed"))
 
     def values(self, quantity: str, statistic: str, only_valid: bool = False) -> np.ndarray:
+        """Per-run values of one regression item, in seed order.
+
+        Parameters
+        ----------
+        quantity, statistic : str
+            A regression item of Table 5.1: quantity ``"speed"``, ``"torque"`` or ``"power"``,
+            statistic ``"se"``, ``"m"``, ``"r2"`` or ``"b"``.
+        only_valid : bool
+            Only the valid runs.
+
+        Returns
+        -------
+        numpy.ndarray
+            One value per run (NaN for a run that stopped before the end).
+        """
         return np.array([r.item(quantity, statistic) for r in self.runs
                          if (r.valid or not only_valid)], dtype=float)
 
     def stats(self, only_valid: bool = False) -> dict:
+        """Mean and sample SD (ddof=1) of every regression item over the runs (Tables 6.5-6.7, 6.12).
+
+        Parameters
+        ----------
+        only_valid : bool
+            Over the valid runs only (the dissertation's tables average all ten tests).
+
+        Returns
+        -------
+        dict
+            ``(quantity, statistic)`` -> :class:`ItemStats` (NaN runs left out of each item).
+        """
         out = {}
         for q, s in REGRESSION_ITEMS:
             v = self.values(q, s, only_valid)
@@ -79,8 +106,22 @@ class Campaign:
         return out
 
     def compare(self, other: Campaign, alpha: float = 0.10) -> list[TTestRow]:
-        """Student's t (Eqs 6.21-6.22, ``tuken.epa.pooled_t_test``) for every item,
-        at the ten per cent level of Section 6.4."""
+        """Student's t (Eqs 6.21-6.22, :func:`tuken.epa.pooled_t_test`) for every regression item.
+
+        Parameters
+        ----------
+        other : Campaign
+            Campaign ``b`` of the comparison (this one is ``a``).
+        alpha : float
+            Significance level (Section 6.4: ten per cent).
+
+        Returns
+        -------
+        list of TTestRow
+            One row per item with at least two values in both campaigns; ``closer_to_ideal`` says
+            which campaign is closer to the ideal value (1 for m and r², 0 for SE and b) when the
+            difference is significant.
+        """
         a, b = self.stats(), other.stats()
         rows = []
         for key in REGRESSION_ITEMS:
@@ -96,7 +137,13 @@ class Campaign:
         return rows
 
     def table(self) -> str:
-        """Table 6.5 layout: rows SE, m, r², b; columns speed, torque, BHP; 'mean, sd'."""
+        """The campaign in Table 6.5's layout: rows SE, m, r², b; columns speed, torque, BHP.
+
+        Returns
+        -------
+        str
+            One line per statistic, each cell ``"mean, sd"``.
+        """
         st = self.stats()
         units = {"speed": "rpm", "torque": "ft-lb", "power": "BHP"}
         lines = [f"{self.strategy}: {self.n} runs, {self.n_valid} valid (Table 5.1 hot)",
@@ -126,7 +173,18 @@ class Campaign:
         })
 
     def stats_dict(self, only_valid: bool = False) -> dict:
-        """:meth:`stats` keyed ``"<quantity>_<statistic>"``, each ``{"mean", "sd", "n"}``."""
+        """:meth:`stats` keyed by name.
+
+        Parameters
+        ----------
+        only_valid : bool
+            As for :meth:`stats`.
+
+        Returns
+        -------
+        dict
+            ``"<quantity>_<statistic>"`` -> ``{"mean", "sd", "n"}``.
+        """
         return {f"{q}_{s}": {"mean": v.mean, "sd": v.sd, "n": v.n} for (q, s), v in self.stats(only_valid).items()}
 
     def _repr_html_(self) -> str:
@@ -134,7 +192,12 @@ class Campaign:
         return f"<pre>{html.escape(self.table())}</pre>"
 
     def plot(self):
-        """Per-run torque and BHP slope and SE (Tables B.3-B.4 as a figure)."""
+        """Per-run torque and BHP slope and SE (Tables B.3-B.4 as a figure).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         import matplotlib.pyplot as plt
         fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
         seeds = [r.seed for r in self.runs]

@@ -219,11 +219,18 @@ class CycleLoop:
         return tqdm(total=len(self.cycle) + 1, desc=f"{self.strategy.name} cycle", unit="s", leave=False)
 
     def cycle_loop(self) -> str:
-        """The control loop of ``PROGRAM ONESHOT`` / ``ENGINE``; returns the abort reason or ''.
+        """The control loop of ``PROGRAM ONESHOT`` / ``ENGINE`` over the whole cycle.
 
         ``step_times`` receives the computing time of each control period (the strategy's
         ``control`` plus its ``observe`` calls, without the cell), to compare with the
         real-time budget of one period.
+
+        Returns
+        -------
+        str
+            Why the run stopped ('' when it completed): a non-finite measurement, the actuator
+            limit switch, a cell safety stop (caught by type), the divergence monitor, a
+            controller failure or the strategy's own abort.
         """
         strat, port, cycle, record = self.strategy, self.cell, self.cycle, self.record
         rec_speed, rec_load, fallbacks, step_times = self.rec_speed, self.rec_load, self.fallbacks, self.step_times

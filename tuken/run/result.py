@@ -98,6 +98,22 @@ class CycleRun:
         return [_failure_text(i) for i in self.report.failed]
 
     def item(self, quantity: str, statistic: str, rules: str = "1991-hot") -> float:
+        """The value of one regression item.
+
+        Parameters
+        ----------
+        quantity : str
+            ``"speed"``, ``"torque"`` or ``"power"``.
+        statistic : str
+            ``"se"``, ``"m"``, ``"r2"`` or ``"b"`` (Table 5.1).
+        rules : str
+            ``"1991-hot"`` (Table 5.1, the dissertation's criterion) or ``"1065"`` (40 CFR 1065.514).
+
+        Returns
+        -------
+        float
+            NaN when the run stopped before the end.
+        """
         return float(self.validation[rules].item(quantity, statistic).value)
 
     @property
@@ -109,12 +125,29 @@ class CycleRun:
                         high_rpm: float = 1700.0) -> dict:
         """Where the Table 5.1 slope's distance from 1 comes from (:func:`tuken.epa.slope_contributions`).
 
-        Sums the per-record contributions of ``quantity`` (``"torque"`` or ``"power"``,
-        engine values as validated) over four groups of reference records: ``motoring``
-        (closed-rack records), ``ramp`` (the speed reference changes by more than
-        ``ramp_rpm`` to the next second), ``high`` (the rest, reference speed above
-        ``high_rpm``) and ``low`` (the rest).  The four values add up to ``m - 1``
-        (key ``total``).  Raises ValueError for a run with missing records.
+        The per-record contributions of ``quantity`` (engine values as validated) are summed over
+        four groups of reference records: ``motoring`` (closed-rack records), ``ramp`` (the speed
+        reference changes by more than ``ramp_rpm`` to the next second), ``high`` (the rest,
+        reference speed above ``high_rpm``) and ``low`` (the rest).
+
+        Parameters
+        ----------
+        quantity : str
+            ``"torque"`` or ``"power"``.
+        ramp_rpm : float
+            Speed-reference change (rpm per second) that makes a record a ramp.
+        high_rpm : float
+            Reference speed (rpm) above which a record is ``high``.
+
+        Returns
+        -------
+        dict
+            ``motoring``, ``ramp``, ``high``, ``low`` and their sum ``total`` (= m - 1).
+
+        Raises
+        ------
+        ValueError
+            For another quantity, or a run with missing records (it stopped early).
         """
         cyc = self.reference
         n_ref, q_ref = cyc.speed_rpm, cyc.torque_ftlb
@@ -191,6 +224,12 @@ class CycleRun:
         return d
 
     def to_text(self) -> str:
+        """The run as text: verdict, fallbacks, and the Table 5.1 report or where the run stopped.
+
+        Returns
+        -------
+        str
+        """
         lines = [f"strategy {self.strategy}, seed {self.seed}: {self.verdict}"]
         if self.fallbacks:
             lines.append(f"{len(self.fallbacks)} fallbacks, first at {self.fallbacks[0][0]:.1f} s: "
@@ -218,8 +257,12 @@ class CycleRun:
 
     # ---- figure
     def plot(self):
-        """Reference vs measured speed and torque, torque error, and the controller
-        parameters over time (Fig 6.8).  Returns the Figure."""
+        """Reference and measured speed and torque, the errors, and the controller parameters over time (Fig 6.8).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         import matplotlib.pyplot as plt
 
         c = self.control
@@ -256,9 +299,20 @@ class CycleRun:
 
     # ---- persistence
     def save(self, directory) -> Path:
-        """Write ``run.csv`` (per-second records), ``control.csv`` (per-period records)
-        and ``run.json`` (metadata: strategy, seed, cell, package version, validation).
-        Returns the directory."""
+        """Write the run to a directory.
+
+        Parameters
+        ----------
+        directory : path
+            Created if needed; receives ``run.csv`` (per-second records), ``control.csv``
+            (per-period records) and ``run.json`` (:meth:`as_dict`: strategy, seed, cell, package
+            version, validation).
+
+        Returns
+        -------
+        pathlib.Path
+            The directory.
+        """
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         ref = self.reference
@@ -321,8 +375,25 @@ def _write_csv(path, cols: dict):
 
 
 def failed_run(strategy: str, seed: int, cycle: ReferenceCycle, error: BaseException) -> CycleRun:
-    """The record of a run whose task failed (its worker died, or it raised): INVALID,
-    nothing measured, ``abort_reason`` naming the failure, ``strategy_info["task_failed"]``."""
+    """The record of a run whose task failed (its worker died, or it raised).
+
+    Parameters
+    ----------
+    strategy : str
+        Strategy name.
+    seed : int
+        Seed of the run.
+    cycle : ReferenceCycle
+        The reference the run was to follow.
+    error : BaseException
+        What happened.
+
+    Returns
+    -------
+    CycleRun
+        INVALID, nothing measured, ``abort_reason`` naming the failure,
+        ``strategy_info["task_failed"]``.
+    """
     reason = f"task failed: {type(error).__name__}: {error}"
     nan = np.full(len(cycle), np.nan)
     validation = {rules: validate(cycle, _Trace(cycle.time_s, nan, nan), rules) for rules in RULES}
