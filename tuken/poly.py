@@ -30,11 +30,28 @@ __all__ = [
 
 
 def as_poly(p, name: str = "polynomial") -> np.ndarray:
-    """Return ``p`` as a 1-D float array (descending powers) with leading zeros removed.
+    """A polynomial as a 1-D float array (descending powers) with leading zeros removed.
 
     A scalar becomes a degree-0 polynomial. The zero polynomial is ``array([0.])``.
-    Raises TypeError for non-numeric input and ValueError for empty, multi-dimensional
-    or non-finite input.
+
+    Parameters
+    ----------
+    p : float or array_like
+        Coefficients in descending powers.
+    name : str
+        What the polynomial is, for the error message.
+
+    Returns
+    -------
+    numpy.ndarray
+        Coefficients in descending powers.
+
+    Raises
+    ------
+    TypeError
+        For non-numeric input.
+    ValueError
+        For empty, multi-dimensional or non-finite input.
     """
     try:
         arr = np.atleast_1d(np.asarray(p, dtype=float))
@@ -50,7 +67,20 @@ def as_poly(p, name: str = "polynomial") -> np.ndarray:
 
 
 def trim(p: np.ndarray, tol: float = 0.0) -> np.ndarray:
-    """Strip leading coefficients with ``|c| <= tol`` (keep at least one coefficient)."""
+    """Strip leading coefficients with ``|c| <= tol`` (keep at least one coefficient).
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients in descending powers.
+    tol : float
+        Largest magnitude stripped.
+
+    Returns
+    -------
+    numpy.ndarray
+        Coefficients in descending powers.
+    """
     p = np.asarray(p, dtype=float)
     nz = np.flatnonzero(np.abs(p) > tol)
     if nz.size == 0:
@@ -59,12 +89,38 @@ def trim(p: np.ndarray, tol: float = 0.0) -> np.ndarray:
 
 
 def degree(p) -> int:
-    """Degree of ``p`` (``-1`` would be mathematically right for 0; we return 0)."""
+    """Degree of a polynomial (``-1`` would be mathematically right for 0; we return 0).
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients in descending powers.
+
+    Returns
+    -------
+    int
+    """
     return len(trim(np.asarray(p, dtype=float))) - 1
 
 
 def monic(p) -> np.ndarray:
-    """Scale ``p`` so that its leading coefficient is 1. ValueError for the zero polynomial."""
+    """Scale a polynomial so that its leading coefficient is 1.
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients in descending powers.
+
+    Returns
+    -------
+    numpy.ndarray
+        Coefficients in descending powers.
+
+    Raises
+    ------
+    ValueError
+        For the zero polynomial.
+    """
     p = as_poly(p)
     if p[0] == 0.0:
         raise ValueError("the zero polynomial cannot be made monic")
@@ -79,19 +135,52 @@ def _align(p, q):
 
 
 def polyadd(p, q) -> np.ndarray:
-    """``p + q`` (descending powers, right-aligned)."""
+    """``p + q`` (descending powers, right-aligned).
+
+    Parameters
+    ----------
+    p, q : array_like
+        Coefficients in descending powers.
+
+    Returns
+    -------
+    numpy.ndarray
+        Coefficients in descending powers.
+    """
     p, q = _align(p, q)
     return trim(p + q)
 
 
 def polysub(p, q) -> np.ndarray:
-    """``p - q``."""
+    """``p - q`` (descending powers, right-aligned).
+
+    Parameters
+    ----------
+    p, q : array_like
+        Coefficients in descending powers.
+
+    Returns
+    -------
+    numpy.ndarray
+        Coefficients in descending powers.
+    """
     p, q = _align(p, q)
     return trim(p - q)
 
 
 def polymul(*ps) -> np.ndarray:
-    """Product of any number of polynomials."""
+    """Product of any number of polynomials.
+
+    Parameters
+    ----------
+    *ps : array_like
+        Coefficients in descending powers.
+
+    Returns
+    -------
+    numpy.ndarray
+        Coefficients in descending powers.
+    """
     out = np.ones(1)
     for p in ps:
         out = np.convolve(out, np.asarray(p, dtype=float))
@@ -99,13 +188,42 @@ def polymul(*ps) -> np.ndarray:
 
 
 def polydiv(p, q):
-    """Quotient and remainder of ``p / q`` (numpy.polydiv with trimmed results)."""
+    """Quotient and remainder of ``p / q`` (numpy.polydiv with trimmed results).
+
+    Parameters
+    ----------
+    p, q : array_like
+        Coefficients in descending powers.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        Quotient and remainder.
+    """
     qt, rm = np.polydiv(np.asarray(p, float), as_poly(q))
     return trim(qt), trim(rm)
 
 
 def polypow(p, n: int) -> np.ndarray:
-    """``p ** n`` for integer ``n >= 0``."""
+    """``p ** n``.
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients in descending powers.
+    n : int
+        Power, ``>= 0``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Coefficients in descending powers.
+
+    Raises
+    ------
+    ValueError
+        For a negative or non-integer ``n``.
+    """
     if int(n) != n or n < 0:
         raise ValueError(f"power must be a non-negative integer, got {n}")
     out = np.ones(1)
@@ -115,7 +233,18 @@ def polypow(p, n: int) -> np.ndarray:
 
 
 def from_roots(r) -> np.ndarray:
-    """Monic real polynomial with roots ``r`` (complex roots must come in conjugate pairs)."""
+    """Monic real polynomial with given roots.
+
+    Parameters
+    ----------
+    r : array_like
+        Roots; complex roots must come in conjugate pairs.
+
+    Returns
+    -------
+    numpy.ndarray
+        Coefficients in descending powers.
+    """
     r = np.atleast_1d(np.asarray(r))
     if r.size == 0:
         return np.ones(1)
@@ -124,7 +253,18 @@ def from_roots(r) -> np.ndarray:
 
 
 def roots(p) -> np.ndarray:
-    """Roots of ``p`` (empty array for a constant). Degree 1 and 2 in closed form (fast)."""
+    """Roots of a polynomial; degree 1 and 2 in closed form (fast), higher through numpy.roots.
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients in descending powers.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex roots (empty for a constant).
+    """
     p = trim(np.asarray(p, dtype=float))
     n = len(p) - 1
     if n <= 0:
@@ -150,10 +290,22 @@ def roots(p) -> np.ndarray:
 
 
 def to_text(p, var: str = "z", digits: int = 4) -> str:
-    """A polynomial (descending powers) as text, e.g. ``z^2 - 1.389z + 0.502``.
+    """A polynomial as text, e.g. ``z^2 - 1.389z + 0.502``.
 
-    Coefficients are shown with ``digits`` significant digits; zero terms are left out and
-    unit coefficients are not written (except the constant term).
+    Zero terms are left out and unit coefficients are not written (except the constant term).
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients in descending powers.
+    var : str
+        Name of the variable.
+    digits : int
+        Significant digits of the coefficients.
+
+    Returns
+    -------
+    str
     """
     p = np.atleast_1d(np.asarray(p, dtype=float))
     n = len(p) - 1
@@ -172,12 +324,37 @@ def to_text(p, var: str = "z", digits: int = 4) -> str:
 
 
 def polyval(p, x):
-    """Evaluate ``p`` at ``x`` (numpy.polyval)."""
+    """Evaluate a polynomial (numpy.polyval).
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients in descending powers.
+    x : float, complex or array_like
+
+    Returns
+    -------
+    float, complex or numpy.ndarray
+    """
     return np.polyval(np.asarray(p, dtype=float), x)
 
 
 def is_stable(p, radius: float = 1.0, strict: bool = True) -> bool:
-    """True when every root of ``p`` has modulus ``< radius`` (``<=`` if not strict)."""
+    """Whether every root lies inside a circle.
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients in descending powers.
+    radius : float
+        Radius of the circle (1: the unit circle, discrete-time stability).
+    strict : bool
+        ``|root| < radius`` (True) or ``<=`` (False).
+
+    Returns
+    -------
+    bool
+    """
     r = np.abs(roots(p))
     if r.size == 0:
         return True
@@ -185,7 +362,20 @@ def is_stable(p, radius: float = 1.0, strict: bool = True) -> bool:
 
 
 def convolution_matrix(p, ncols: int) -> np.ndarray:
-    """Matrix M with ``M @ x == np.convolve(p, x)`` for ``len(x) == ncols``."""
+    """Matrix ``M`` with ``M @ x == np.convolve(p, x)`` for ``len(x) == ncols``.
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients in descending powers.
+    ncols : int
+        Length of ``x``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(len(p) + ncols - 1, ncols)``.
+    """
     p = np.asarray(p, dtype=float)
     m = np.zeros((len(p) + ncols - 1, ncols))
     for j in range(ncols):
@@ -196,9 +386,23 @@ def convolution_matrix(p, ncols: int) -> np.ndarray:
 def sylvester(a, b, deg_x: int, deg_y: int) -> np.ndarray:
     """Sylvester matrix ``M`` with ``M @ [x; y] = coeffs(a x + b y)`` (descending powers).
 
-    ``x`` has ``deg_x + 1`` and ``y`` has ``deg_y + 1`` unknown coefficients; the number
-    of rows is ``max(deg a + deg_x, deg b + deg_y) + 1`` (right-aligned so that the
-    constant terms line up in the last row).
+    Parameters
+    ----------
+    a, b : array_like
+        Coefficients in descending powers.
+    deg_x, deg_y : int
+        Degrees of the unknown polynomials ``x`` and ``y`` (``deg + 1`` coefficients each).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``max(deg a + deg_x, deg b + deg_y) + 1`` rows (right-aligned so that the constant terms
+        line up in the last row), ``deg_x + deg_y + 2`` columns.
+
+    Raises
+    ------
+    ValueError
+        For a negative degree.
     """
     a = as_poly(a, "a")
     b = as_poly(b, "b")
@@ -217,7 +421,20 @@ class CommonFactorError(ValueError):
 
 
 def common_roots(a, b, tol: float = 1e-6) -> np.ndarray:
-    """Roots of ``a`` that are within ``tol`` (relative to ``1 + |root|``) of a root of ``b``."""
+    """Roots of ``a`` that are close to a root of ``b`` (a common factor).
+
+    Parameters
+    ----------
+    a, b : array_like
+        Coefficients in descending powers.
+    tol : float
+        Distance, relative to ``1 + |root|``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The roots of ``a`` within ``tol`` of a root of ``b``.
+    """
     ra, rb = roots(a), roots(b)
     if ra.size == 0 or rb.size == 0:
         return np.zeros(0, dtype=complex)

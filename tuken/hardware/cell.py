@@ -155,6 +155,13 @@ class TestCell(CellProcedures):
         return self.clock.now()
 
     def now(self) -> float:
+        """Cell clock.
+
+        Returns
+        -------
+        float
+            Seconds.
+        """
         return self.clock.now()
 
     def _service(self) -> None:
@@ -173,7 +180,20 @@ class TestCell(CellProcedures):
                 self._event("command", steps=sent, deferred=True)
 
     def advance(self, dt: float) -> None:
-        """Let ``dt`` seconds pass (the simulation steps; hardware sleeps)."""
+        """Let time pass (the simulation steps; hardware sleeps), then service the actuator and watchdog.
+
+        Parameters
+        ----------
+        dt : float
+            Seconds, >= 0.
+
+        Raises
+        ------
+        ValueError
+            For a negative or NaN ``dt``.
+        SafetyStop
+            If the cell has tripped (or trips while servicing).
+        """
         if not dt >= 0:
             raise ValueError(f"advance needs dt >= 0, got {dt!r}")
         self._check_tripped()
@@ -185,8 +205,24 @@ class TestCell(CellProcedures):
 
         The first call starts the schedule.  If the loop arrives later than half a period
         (at least 30 ms) after a deadline, that deadline is *missed*;
-        ``limits.max_missed_deadlines`` consecutive misses trip the watchdog
-        (:class:`WatchdogTrip`).  Returns the cell time after waiting.
+        ``limits.max_missed_deadlines`` consecutive misses trip the watchdog.
+
+        Parameters
+        ----------
+        period_s : float
+            Control period (s), > 0.
+
+        Returns
+        -------
+        float
+            The cell time after waiting (s).
+
+        Raises
+        ------
+        ValueError
+            For a period that is not positive.
+        WatchdogTrip
+            After too many consecutive missed deadlines (the cell is then in the safe state).
         """
         if not period_s > 0:
             raise ValueError(f"period must be positive, got {period_s!r}")
@@ -227,7 +263,21 @@ class TestCell(CellProcedures):
             raise (self.trip_class or SafetyStop)(f"cell is in the safe state: {self.tripped}")
 
     def read(self) -> Measurement:
-        """Read speed, torque and actuator position; journal, check, return."""
+        """Read speed, torque and actuator position; journal, check, return.
+
+        Returns
+        -------
+        tuken.cell.Measurement
+
+        Raises
+        ------
+        MeasurementTrip
+            For a failed converter read, a NaN or implausible value.
+        LimitSwitchTrip
+            For a position outside the limit-switch band.
+        ActuatorTrip
+            When the position shows lost commands or a stuck actuator.
+        """
         self._check_tripped()
         try:
             vs, vt, va = self.daq.read_volts()
@@ -286,12 +336,31 @@ class TestCell(CellProcedures):
         self._track_base = None
 
     def command_steps(self, n) -> int:
-        """Relative actuator command (steps, + opens the throttle); returns the steps sent.
+        """Relative actuator command.
 
         The command is clipped so that the target stays in ``command_low_v`` ..
-        ``command_high_v`` (``IMAX``/``IMIN`` of the listings, from the last position
-        reading), subject to ``small_command_policy`` and held by the 7 Hz rate limit
-        (returns 0; sent with the next command or clock tick).
+        ``command_high_v`` (``IMAX``/``IMIN`` of the listings, from the more restrictive of the
+        measured and the commanded position), subject to ``small_command_policy`` and held by the
+        7 Hz rate limit (sent with the next command or clock tick).
+
+        Parameters
+        ----------
+        n : int or float
+            Steps; positive opens the throttle.
+
+        Returns
+        -------
+        int
+            The steps sent now (0 when clipped away or held).
+
+        Raises
+        ------
+        TypeError
+            For a command that is not a number.
+        ValueError
+            For a non-finite command.
+        ActuatorTrip
+            When the actuator fails (the cell is then in the safe state).
         """
         self._check_tripped()
         if isinstance(n, bool) or not isinstance(n, (int, np.integer, float)):
@@ -337,10 +406,25 @@ class TestCell(CellProcedures):
     command = command_steps      # the name tuken.run's port uses
 
     def set_speed_reference(self, rpm: float) -> int:
-        """Dynamometer speed reference (rpm) through ``IOUT = 4095*(245*rpm/2175)/255``.
+        """Dynamometer speed reference through ``IOUT = 4095*(245*rpm/2175)/255``.
 
         A reference outside 0 .. ``limits.max_speed_reference_rpm`` is clipped with a
-        RuntimeWarning and a ``speed_ref_clipped`` journal event."""
+        RuntimeWarning and a ``speed_ref_clipped`` journal event.
+
+        Parameters
+        ----------
+        rpm : float
+
+        Returns
+        -------
+        int
+            The converter count written.
+
+        Raises
+        ------
+        ValueError
+            For a non-finite reference.
+        """
         self._check_tripped()
         rpm = float(rpm)
         if not math.isfinite(rpm):
@@ -391,9 +475,24 @@ class TestCell(CellProcedures):
         a late or garbled echo usually means the command *was* executed, which the
         position read-back shows.  Each step's outcome is journaled (event
         ``safe_stop_step``); the event ``safe_state`` says whether the rack was verified
-        closed (``rack_closed``, ``rack_position_v``) and the dynamometer stopped.
+        closed (``rack_closed``, ``rack_position_v``) and the dynamometer stopped
+        (also in :attr:`safe_state`).
 
-        Then raises ``exc_class(reason)`` (unless ``raise_=False``).
+        Parameters
+        ----------
+        reason : str
+            Why (journaled; the first trip's reason is kept in ``tripped``).
+        exc_class : type of SafetyStop
+            The kind of trip.
+        raise_ : bool
+            Raise ``exc_class(reason)`` at the end (first trip only).
+        timeout_s : float
+            Cell time allowed for closing the rack (s).
+
+        Raises
+        ------
+        SafetyStop
+            ``exc_class(reason)``, unless ``raise_=False``.
         """
         if self._in_safe_stop:
             return
@@ -511,5 +610,12 @@ class TestCell(CellProcedures):
         return closed, pos_v
 
     def describe(self) -> dict:
+        """What the cell is made of.
+
+        Returns
+        -------
+        dict
+            ``cell``, ``actuator`` and ``daq`` class names and the ``small_command_policy``.
+        """
         return {"cell": type(self).__name__, "actuator": type(self.actuator).__name__,
                 "daq": type(self.daq).__name__, "small_command_policy": self.small_command_policy}

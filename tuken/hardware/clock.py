@@ -9,9 +9,21 @@ __all__ = ["SimulatedClock", "RealTimeClock"]
 class SimulatedClock:
     """Cell clock of a simulated plant: time advances only by stepping the plant.
 
-    ``speedup=None``: as fast as possible; ``speedup=k``: paced so that simulated time
-    runs ``k`` times faster than the wall clock (``speedup=1`` is real time), like
-    TCLab's ``setup(connected=False, speedup=...)``.
+    Parameters
+    ----------
+    plant : object with ``t`` and ``step()``
+        The simulated plant (:class:`tuken.plant.EngineDynoPlant`).
+    lock : threading.Lock, optional
+        Held around each plant step (an emulator thread shares the plant).
+    speedup : float or None
+        None: as fast as possible; ``k``: paced so that simulated time runs ``k`` times faster
+        than the wall clock (``speedup=1`` is real time), like TCLab's
+        ``setup(connected=False, speedup=...)``.
+
+    Raises
+    ------
+    ValueError
+        For a speed-up that is not positive.
     """
 
     def __init__(self, plant, lock=None, speedup: float | None = None):
@@ -24,9 +36,21 @@ class SimulatedClock:
         self._t0 = plant.t
 
     def now(self) -> float:
+        """Returns
+        -------
+        float
+            The plant's time (s).
+        """
         return self.plant.t
 
     def advance_to(self, t: float) -> None:
+        """Step the plant until its time reaches ``t`` (paced by ``speedup``).
+
+        Parameters
+        ----------
+        t : float
+            Cell time (s).
+        """
         p = self.plant
         lock = self.lock
         step = p.step
@@ -52,9 +76,21 @@ class RealTimeClock:
         self._t0 = time.monotonic()
 
     def now(self) -> float:
+        """Returns
+        -------
+        float
+            Wall seconds since construction.
+        """
         return time.monotonic() - self._t0
 
     def advance_to(self, t: float) -> None:
+        """Sleep until the clock reads ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Clock time (s).
+        """
         d = t - self.now()
         if d > 0:
             time.sleep(d)

@@ -55,6 +55,12 @@ class StepTestRecord:
         return u
 
     def plot(self):
+        """The record: load torque and speed against time, the step marked.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         import matplotlib.pyplot as plt
         fig, ax = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
         ax[0].plot(self.t, self.y, ".", ms=2)
@@ -117,8 +123,28 @@ class CellProcedures:
         to speed (``settle_s``; the listing assumes it is already turning), then slews
         the throttle open (``M+5``) until the torque exceeds -10 ft-lb; if the actuator
         reaches 2.2 V first the engine "does not fire": the rack is closed, the reference
-        set to 0 and :class:`EngineDoesNotFire` raised.  With ``zero_torque`` the torque
-        is then brought into 0..20 ft-lb as ``IDENT`` does.
+        set to 0 and :class:`~tuken.cell.EngineDoesNotFire` raised.
+
+        Parameters
+        ----------
+        idle_rpm : float
+            Idle speed reference (rpm).
+        settle_s : float
+            Time given to the dynamometer to bring the engine to speed (s).
+        zero_torque : bool
+            Then bring the torque into 0..20 ft-lb as ``IDENT`` does (:meth:`to_zero_torque`).
+        timeout_s : float
+            Longest slew (cell s).
+
+        Returns
+        -------
+        tuken.cell.Measurement
+            The last reading.
+
+        Raises
+        ------
+        EngineDoesNotFire
+            See above (the cell is then in the safe state).
         """
         self._shut = False
         self._event("startup", idle_rpm=idle_rpm)
@@ -150,6 +176,22 @@ class CellProcedures:
         ``IDENT`` makes one correction (``M-5`` until below 20, or ``M+5`` until above 0);
         here the correction is repeated after ``settle_s`` up to ``passes`` times because
         the prefiltered torque lags the throttle.
+
+        Parameters
+        ----------
+        low, high : float
+            The band (ft-lb).
+        settle_s : float
+            Wait after each correction (s).
+        passes : int
+            Largest number of corrections.
+        timeout_s : float
+            Longest slew (cell s); a slew that does not reach the band trips the cell.
+
+        Returns
+        -------
+        tuken.cell.Measurement
+            The last reading.
         """
         m = self.read()
         for _ in range(passes):
@@ -166,10 +208,24 @@ class CellProcedures:
     def to_idle(self, ramp_rpm_s: float = 100.0) -> Measurement:
         """Back to idle: 1200 rpm reference and about zero torque.
 
-        The reference is ramped at ``ramp_rpm_s`` (a step from the top speed band,
-        2100 -> 1200 rpm, made the dynamometer brake the engine so hard that the load
-        torque reached the converter rail and tripped the cell -- integration fix, see
-        book/findings/STATUS_plant.md).
+        The reference is ramped (a step from the top speed band, 2100 -> 1200 rpm, made the
+        dynamometer brake the engine so hard that the load torque reached the converter rail
+        and tripped the cell).
+
+        Parameters
+        ----------
+        ramp_rpm_s : float
+            Ramp rate of the reference (rpm/s), > 0.
+
+        Returns
+        -------
+        tuken.cell.Measurement
+            The last reading.
+
+        Raises
+        ------
+        ValueError
+            For a rate that is not positive.
         """
         if not ramp_rpm_s > 0:
             raise ValueError(f"ramp_rpm_s must be positive, got {ramp_rpm_s!r}")
@@ -184,7 +240,19 @@ class CellProcedures:
         return self.to_zero_torque()
 
     def shutdown(self, cooldown_rpm: float = IDLE_RPM, cooldown_s: float = 0.0, timeout_s: float = 120.0) -> None:
-        """``STOP``: close the rack (``M-5`` until above 4.35 V), cool down at idle, stop the dyno."""
+        """``STOP``: close the rack (``M-5`` until above 4.35 V), cool down at idle, stop the dyno.
+
+        Nothing is done on a tripped cell (the safe stop has already run).
+
+        Parameters
+        ----------
+        cooldown_rpm : float
+            Reference during the cool-down (rpm).
+        cooldown_s : float
+            Length of the cool-down (s).
+        timeout_s : float
+            Longest slew closed (cell s).
+        """
         if self.tripped is not None:
             return
         self._event("shutdown")
@@ -196,7 +264,22 @@ class CellProcedures:
         self._shut = True
 
     def record(self, n_samples: int = 500, step_index: int = 250, action=None, h: float = 0.02):
-        """Sample ``n_samples`` readings every ``h`` s; call ``action()`` right after sample ``step_index``."""
+        """Sample the cell at a fixed rate, with one action after a given sample.
+
+        Parameters
+        ----------
+        n_samples : int
+            Readings.
+        step_index : int
+            ``action()`` is called right after this (1-based) sample.
+        action : callable, optional
+        h : float
+            Sampling period (s; 0.02 = 50 Hz).
+
+        Returns
+        -------
+        list of tuken.cell.Measurement
+        """
         self.reset_schedule()
         ms = []
         for j in range(1, n_samples + 1):
@@ -212,11 +295,37 @@ class CellProcedures:
                   h: float = 0.02) -> StepTestRecord:
         """One ``IDENT`` step test.
 
-        ``kind="throttle"``: at reference ``operating_rpm`` a relative move of
-        ``amplitude`` steps is sent after sample ``step_index`` (then moved back after the
-        record).  ``kind="speed"``: the reference steps from ``operating_rpm`` to
+        ``kind="throttle"``: at reference ``operating_rpm`` a relative move of ``amplitude``
+        steps is sent after sample ``step_index`` (then moved back after the record).
+        ``kind="speed"``: the reference steps from ``operating_rpm`` to
         ``operating_rpm - amplitude`` (``IDENT``: 1300 -> 1200 rpm, recorded as input
-        ``+amplitude``).  With ``adjust`` the torque is first brought into 0..20 ft-lb.
+        ``+amplitude``).
+
+        Parameters
+        ----------
+        kind : str
+            ``"throttle"`` or ``"speed"``.
+        amplitude : float
+            Steps (throttle) or rpm (speed), finite and non-zero.
+        operating_rpm : float
+            Reference before the step (rpm).
+        settle_s : float
+            Wait at the operating point (s).
+        adjust : bool
+            First bring the torque into 0..20 ft-lb.
+        n_samples, step_index : int
+            Record length and the sample after which the step is sent (500 and 250 in ``IDENT``).
+        h : float
+            Sampling period (s).
+
+        Returns
+        -------
+        StepTestRecord
+
+        Raises
+        ------
+        ValueError
+            For an unknown kind, a bad record layout or amplitude.
         """
         if kind not in ("throttle", "speed"):
             raise ValueError(f"kind must be 'throttle' or 'speed', got {kind!r}")
@@ -252,12 +361,27 @@ class CellProcedures:
 
     def step_tests(self, throttle_step: float = 100, speed_step: float = 100, speed_rpm: float | None = None,
                    settle_s: float = 5.0):
-        """``IDENT``: throttle test then speed test; returns ``(throttle_record, speed_record)``.
+        """``IDENT``: throttle test then speed test.
 
-        ``speed_rpm`` is the base speed (default 1200 rpm): the throttle test runs at
-        ``speed_rpm + speed_step`` (``IDENT`` writes ``1.808925*1300``), the speed test
-        steps the reference from there down to ``speed_rpm``; afterwards the torque is
-        brought back into 0..30 ft-lb at ``speed_rpm``.
+        The throttle test runs at ``speed_rpm + speed_step`` (``IDENT`` writes ``1.808925*1300``),
+        the speed test steps the reference from there down to ``speed_rpm``; afterwards the torque
+        is brought back into 0..30 ft-lb at ``speed_rpm``.
+
+        Parameters
+        ----------
+        throttle_step : float
+            Throttle step (actuator steps; 100 = 1/8 inch).
+        speed_step : float
+            Speed-reference step (rpm).
+        speed_rpm : float, optional
+            Base speed (default 1200 rpm).
+        settle_s : float
+            Wait at each operating point (s).
+
+        Returns
+        -------
+        (StepTestRecord, StepTestRecord)
+            The throttle and the speed record.
         """
         base = IDLE_RPM if speed_rpm is None else float(speed_rpm)
         rt = self.step_test("throttle", throttle_step, base + speed_step, settle_s)

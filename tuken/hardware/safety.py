@@ -36,14 +36,23 @@ __all__ = ["SafetyStop", "LimitSwitchTrip", "MeasurementTrip", "ActuatorTrip", "
 
 @contextlib.contextmanager
 def stop_on_signals(signals=("SIGINT", "SIGTERM")):
-    """Turn SIGINT/SIGTERM into :class:`RunInterrupted` for the duration of a run.
+    """Turn SIGINT/SIGTERM into :class:`~tuken.cell.RunInterrupted` for the duration of a run.
 
     Installed only in the main thread of a process that is not a multiprocessing worker
     (Python cannot elsewhere; a worker is ended by its parent with SIGTERM); the previous
-    handlers are restored on exit.  A second signal while the first is being handled (during the safe
-    stop) is recorded, not raised, so it cannot interrupt the stop sequence:
-    ``state["pending"]`` lists the signals that arrived, ``state["stopping"]`` is set by
-    the caller once it has begun the safe stop.
+    handlers are restored on exit.  A second signal while the first is being handled (during
+    the safe stop) is recorded, not raised, so it cannot interrupt the stop sequence.
+
+    Parameters
+    ----------
+    signals : tuple of str
+        Names of the signals.
+
+    Yields
+    ------
+    dict
+        ``state["pending"]`` lists the signals that arrived; the caller sets
+        ``state["stopping"]`` once it has begun the safe stop.
     """
     state = {"pending": [], "stopping": False}
     import multiprocessing
@@ -110,7 +119,22 @@ class SafetyLimits:
 
 def check_measurement(speed_rpm: float, torque_ftlb: float, actuator_volts: float, limits: SafetyLimits,
                       guard_limit_switch: bool = True):
-    """Return ``(exception class, reason)`` for a reading that must stop the cell, else None."""
+    """Whether a reading must stop the cell.
+
+    Parameters
+    ----------
+    speed_rpm, torque_ftlb, actuator_volts : float
+        The reading.
+    limits : SafetyLimits
+    guard_limit_switch : bool
+        Also check the limit-switch band of the position.
+
+    Returns
+    -------
+    (type, str) or None
+        The trip class (:class:`~tuken.cell.MeasurementTrip` or
+        :class:`~tuken.cell.LimitSwitchTrip`) and the reason, or None for a good reading.
+    """
     for name, v in (("speed", speed_rpm), ("torque", torque_ftlb), ("actuator position", actuator_volts)):
         if not math.isfinite(v):
             return MeasurementTrip, f"{name} measurement is {v!r} (not a number)"
@@ -131,6 +155,20 @@ class HangWatchdog:
 
     Used for a control loop that hangs altogether (a blocked call); missed deadlines of a
     running loop are detected by ``TestCell.wait_next`` itself.
+
+    Parameters
+    ----------
+    timeout_s : float
+        Longest silence (wall s), > 0.
+    on_timeout : callable
+        Called once, in the watchdog thread, with the reason.
+    poll_s : float, optional
+        Polling interval (default ``min(0.05, timeout_s / 4)``).
+
+    Raises
+    ------
+    ValueError
+        For a timeout that is not positive.
     """
 
     def __init__(self, timeout_s: float, on_timeout, poll_s: float | None = None):
@@ -145,6 +183,13 @@ class HangWatchdog:
         self._thread = threading.Thread(target=self._run, name="tuken-watchdog", daemon=True)
 
     def start(self):
+        """Start the watchdog thread.
+
+        Returns
+        -------
+        HangWatchdog
+            Itself.
+        """
         self._last = time.monotonic()
         self._thread.start()
         return self

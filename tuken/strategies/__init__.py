@@ -38,7 +38,25 @@ __all__ = ["Action", "ActuatorLimits", "RSTLaw", "STRATEGY_NAMES", "Sample", "St
 
 
 def make_strategy(name: str, **options) -> Strategy:
-    """A fresh strategy by its CLI name (see the table above); ``options`` go to the class."""
+    """A fresh strategy by its CLI name (see the table above).
+
+    Parameters
+    ----------
+    name : str
+        ``"one-shot"``, ``"one-shot-cancel"``, ``"gain-scheduling"``, ``"adaptive"`` or ``"fixed"``.
+    **options
+        Keyword arguments of the class (``config``, ``tau``, ``models``, ...).
+
+    Returns
+    -------
+    Strategy
+        Unprepared.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name.
+    """
     if name == "one-shot":
         return OneShot(cancel_zeros=False, **options)
     if name == "one-shot-cancel":

@@ -81,20 +81,34 @@ class Timing:
 
 
 def control_timing(kp: int, table: str = "extended") -> tuple[int, int]:
-    """Control frequency (Hz) and Smith-predictor delay (periods) from the estimated delay.
+    """Control frequency and Smith-predictor delay from the estimated delay (``KDEL``/``FSAMPLE``).
 
-    ``kp`` is the estimated throttle-torque delay in 50 Hz samples (0.02 s each); the
-    table is the one at the start of ``PROGRAM ONESHOT`` (``KDEL``/``FSAMPLE``): the
-    period is chosen so that ``KDEL`` control periods are closest to the delay, with
-    4-7 Hz the allowed rates.  Returns ``(fsample, kdel)``.
+    The table is the one at the start of ``PROGRAM ONESHOT``: the period is chosen so that
+    ``KDEL`` control periods are closest to the delay, with 4-7 Hz the allowed rates.
 
     Finding: the listing's periods are 1/7 .. 1/4 s = 0.143-0.25 s, not the 0.15-0.30 s
     stated in Section 5.6; and the table is undefined for ``kp < 1`` (we use 5 Hz,
     ``kdel = 0``) and stops at ``kp = 29`` (0.58 s); longer delays keep 5 Hz with
     ``kdel = 3`` in the listing, which no longer matches the delay -- here ``kdel`` is
-    then ``round(kp*0.02*5)`` instead (documented difference).  ``table="listing"``
-    keeps the listing's ``kdel = 3`` for every ``kp >= 26`` (the strategies' default
-    configuration, :mod:`tuken.strategies.config`).
+    then ``round(kp*0.02*5)`` instead (documented difference).
+
+    Parameters
+    ----------
+    kp : int
+        Estimated throttle-torque delay in 50 Hz samples (0.02 s each).
+    table : str
+        ``"extended"`` (the difference above) or ``"listing"`` (``kdel = 3`` for every
+        ``kp >= 26``: the strategies' default configuration, :mod:`tuken.strategies.config`).
+
+    Returns
+    -------
+    (int, int)
+        ``(fsample, kdel)``: control rate (Hz) and delay (control periods).
+
+    Raises
+    ------
+    ValueError
+        For an unknown table.
     """
     if table not in ("extended", "listing"):
         raise ValueError(f"table must be 'extended' or 'listing', got {table!r}")
@@ -129,7 +143,18 @@ class ActuatorLimits:
     trip_high: float = 4.60
 
     def step_bounds(self, position_v: float) -> tuple[float, float]:
-        """Allowed relative step ``(IMIN, IMAX)`` at the measured position voltage."""
+        """Allowed relative step ``(IMIN, IMAX)`` at a measured position.
+
+        Parameters
+        ----------
+        position_v : float
+            Position voltage ``C`` (V).
+
+        Returns
+        -------
+        (float, float)
+            Counts.
+        """
         k = self.counts_per_volt
         return (position_v - self.c_high) * k, (position_v - self.c_low) * k
 
@@ -142,6 +167,20 @@ class ActuatorLimits:
         closing commands ran the carriage into the limit switch.  Here the limits are
         taken from the more restrictive of the measured position and the commanded one
         (``c_start - u_prev/k``, when the start position ``c_start`` is known).
+
+        Parameters
+        ----------
+        position_v : float
+            Measured position voltage (V).
+        u_prev : float
+            Command sent so far (counts from the cycle start).
+        c_start : float or None
+            Position voltage at the cycle start.
+
+        Returns
+        -------
+        (float, float)
+            Lowest and highest allowed ``u``.
         """
         k = self.counts_per_volt
         c_hi = c_lo = float(position_v)
@@ -153,6 +192,16 @@ class ActuatorLimits:
         return u_prev + lo, u_prev + hi
 
     def tripped(self, position_v: float) -> bool:
+        """Whether a position is outside the limit-switch window (the run is stopped).
+
+        Parameters
+        ----------
+        position_v : float
+
+        Returns
+        -------
+        bool
+        """
         return not (self.trip_low <= position_v <= self.trip_high)
 
 
@@ -172,10 +221,22 @@ def _pad_end(p, n):
 def interp_poly_sets(sets, x_nodes, x):
     """Linear interpolation of coefficient sets between nodes (Section 6.2).
 
-    ``sets``: list (one per node) of tuples of polynomials; polynomials of different
-    degree at different nodes are brought to the same degree by multiplying with a
-    power of z (padding zeros at the end), which does not change the law they describe.
-    Outside the node range the nearest node's set is used (no extrapolation).
+    Polynomials of different degree at different nodes are brought to the same degree by
+    multiplying with a power of z (padding zeros at the end), which does not change the law
+    they describe.  Outside the node range the nearest node's set is used (no extrapolation).
+
+    Parameters
+    ----------
+    sets : list of tuples of array_like
+        One tuple of polynomials per node.
+    x_nodes : array_like
+        The nodes (increasing; e.g. band centre speeds).
+    x : float
+        Where to interpolate.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
     """
     x_nodes = np.asarray(x_nodes, float)
     if x <= x_nodes[0]:
@@ -262,6 +323,25 @@ class RSTLaw:
         self.set_coefficients(R, S, T, b, a, delay, ff_num, ff_den)
 
     def set_coefficients(self, R, S, T, b=None, a=None, delay=None, ff_num=None, ff_den=None):
+        """New controller coefficients, keeping the signal histories (bumpless: the next output
+        continues from the stored past inputs and outputs).
+
+        Parameters
+        ----------
+        R, S, T : sequence of float
+            The RST polynomials (``deg S, deg T <= deg R``; R with a non-zero finite lead).
+        b, a : sequence of float, optional
+            Smith model ``b/a`` (strictly proper).
+        delay : int, optional
+            Smith-predictor delay (control periods).
+        ff_num, ff_den : sequence of float, optional
+            Feedforward compensator (proper).
+
+        Raises
+        ------
+        ValueError
+            For a zero or non-finite lead of R, a non-causal controller, an improper model.
+        """
         R = [float(v) for v in R]
         r0 = R[0]
         if r0 == 0 or not all(math.isfinite(v) for v in R):
@@ -302,7 +382,12 @@ class RSTLaw:
         hist.insert(0, v)
 
     def predict(self) -> float:
-        """Delay-free model output at this period, from past inputs."""
+        """Delay-free model output at this period, from past inputs.
+
+        Returns
+        -------
+        float
+        """
         if self.incremental:
             dy = 0.0
             for i, c in enumerate(self.ma):
@@ -319,9 +404,25 @@ class RSTLaw:
 
     def step(self, r: float, y: float, de: float, bounds=(-math.inf, math.inf),
              u_prev: float = 0.0):
-        """One control period.  ``bounds``: absolute limits on ``u`` for this period.
+        """One control period.
 
-        Returns ``(u_applied, u_unlimited, y_hat, e_m)``.
+        Parameters
+        ----------
+        r : float
+            Load-torque reference.
+        y : float
+            Measured load torque.
+        de : float
+            Speed-reference change since the cycle start (the feedforward's input).
+        bounds : (float, float)
+            Absolute limits on ``u`` for this period.
+        u_prev : float
+            Command sent so far (unused by the law; kept for the strategies' signature).
+
+        Returns
+        -------
+        (float, float, float, float)
+            ``(u_applied, u_unlimited, y_hat, e_m)``.
         """
         y1 = self.predict()
         yhat = y1 + self.offset
@@ -378,7 +479,15 @@ class RSTLaw:
 
 
 class LostCommandMonitor:
-    """Commanded against reported actuator position (see :meth:`Strategy.lost_commands`)."""
+    """Commanded against reported actuator position (see :meth:`Strategy.lost_commands`).
+
+    Parameters
+    ----------
+    c_start : float or None
+        Position voltage at the cycle start (None: no check).
+    counts_per_volt : float
+        Actuator counts per volt of the position sensor.
+    """
 
     window = 5           # control periods of lag allowed between a command and its report
     tol = 15.0           # counts (about 30 mV of the position sensor)
@@ -392,6 +501,20 @@ class LostCommandMonitor:
         self.lost = 0.0
 
     def check(self, sample: Measurement, u_prev: float) -> str:
+        """The lost-command check of one control period.
+
+        Parameters
+        ----------
+        sample : tuken.cell.Measurement
+            The read of this period.
+        u_prev : float
+            Counts sent since the cycle start.
+
+        Returns
+        -------
+        str
+            '' or the fallback text to report.
+        """
         if self.c_start is None or not math.isfinite(sample.position_v):
             return ""
         self.hist.append(float(u_prev))
@@ -436,22 +559,65 @@ class Strategy:
 
     # overridden -------------------------------------------------------------------
     def prepare(self, cell, rng=None) -> None:
+        """Step tests, identification, design (or nothing, for the fixed controller).
+
+        Parameters
+        ----------
+        cell : tuken.cell.Cell
+            The test cell.
+        rng : numpy.random.Generator, optional
+        """
         raise NotImplementedError
 
     def begin(self, torque0: float, speed0: float) -> None:
-        """Reset the loop state; ``torque0`` is the averaged idle torque (``AVE``)."""
+        """Reset the loop state before the cycle.
+
+        Parameters
+        ----------
+        torque0 : float
+            The averaged idle torque (``AVE``, ft-lb).
+        speed0 : float
+            Idle speed (rpm).
+        """
         raise NotImplementedError
 
     def control(self, sample: Measurement, r: float, de: float, u_prev: float) -> Action:
+        """The control action of one period.
+
+        Parameters
+        ----------
+        sample : tuken.cell.Measurement
+            The read of this period.
+        r : float
+            Load-torque reference (ft-lb).
+        de : float
+            Speed-reference change since the cycle start (rpm).
+        u_prev : float
+            Counts sent since the cycle start.
+
+        Returns
+        -------
+        Action
+        """
         raise NotImplementedError
 
     def observe(self, sample: Measurement, u: float, de: float) -> None:
-        """Called at every read after ``control`` (default: nothing)."""
+        """Called at every read after ``control`` (default: nothing).
+
+        Parameters
+        ----------
+        sample : tuken.cell.Measurement
+            The read of this period.
+        u : float
+            Counts sent since the cycle start.
+        de : float
+            Speed-reference change since the cycle start (rpm).
+        """
         return None
 
     # helpers ----------------------------------------------------------------------
     def lost_commands(self, sample: Measurement, u_prev: float) -> str:
-        """Lost-command check of one control period ('' or the fallback text to report).
+        """Lost-command check of one control period.
 
         Compares the commanded position (``u_prev``: counts sent since the cycle start)
         with the one the position sensor reports, ``(c_start - position_v) * 490.2``
@@ -461,6 +627,18 @@ class Strategy:
         :attr:`LostCommandMonitor.window` periods.  A difference beyond ``tol`` counts is
         reported once and becomes the new baseline; ``lost_command_events`` and
         ``lost_counts`` in :meth:`describe` count them.
+
+        Parameters
+        ----------
+        sample : tuken.cell.Measurement
+            The read of this period.
+        u_prev : float
+            Counts sent since the cycle start.
+
+        Returns
+        -------
+        str
+            '' or the fallback text to report.
         """
         mon = getattr(self, "_lost_monitor", None)
         if mon is None or mon.c_start != self.c_start:
@@ -468,6 +646,13 @@ class Strategy:
         return mon.check(sample, u_prev)
 
     def describe(self) -> dict:
+        """What the strategy found and how it runs (JSON-ready).
+
+        Returns
+        -------
+        dict
+            ``strategy``, the timing, the lost-command counts and :attr:`info`.
+        """
         d = {"strategy": self.name}
         mon = getattr(self, "_lost_monitor", None)
         if mon is not None:

@@ -63,6 +63,11 @@ class StrategyConfig:
     timing: str
 
     def as_dict(self) -> dict:
+        """Returns
+        -------
+        dict
+            The fields, ``models`` as a list (JSON-ready).
+        """
         d = asdict(self)
         d["models"] = list(self.models)
         return d
@@ -75,7 +80,22 @@ CONFIGS = {
 
 
 def get_config(config) -> StrategyConfig:
-    """The :class:`StrategyConfig` named ``config`` (or ``config`` itself)."""
+    """A strategy configuration by name.
+
+    Parameters
+    ----------
+    config : str or StrategyConfig
+        ``"listing"`` or ``"robust"`` (:data:`CONFIGS`), or a configuration (returned as it is).
+
+    Returns
+    -------
+    StrategyConfig
+
+    Raises
+    ------
+    ValueError
+        For an unknown name.
+    """
     if isinstance(config, StrategyConfig):
         return config
     try:
@@ -85,12 +105,22 @@ def get_config(config) -> StrategyConfig:
 
 
 def listing_observer(order: int, cancel_zeros: bool):
-    """The observer rule of the listing's design routines for a plant of ``order``.
+    """The observer rule of the listing's design routines for a plant of a given order.
 
-    Returns the ``observer`` argument of :func:`tuken.design.pole_placement`: ``0.0``
-    (``Ao = z^l``, ``control1i``) for first order, ``"pole"`` (a_o = a: ``control2i``,
-    ``control2ic``, ``control3ic``) for second order and for third order with zero
-    cancellation, ``"search"`` (``control3i``) for third order without.
+    Parameters
+    ----------
+    order : int
+        Order of the plant model.
+    cancel_zeros : bool
+        Whether the design cancels the plant's zeros.
+
+    Returns
+    -------
+    float or str
+        The ``observer`` argument of :func:`tuken.design.pole_placement`: ``0.0``
+        (``Ao = z^l``, ``control1i``) for first order, ``"pole"`` (a_o = a: ``control2i``,
+        ``control2ic``, ``control3ic``) for second order and for third order with zero
+        cancellation, ``"search"`` (``control3i``) for third order without.
     """
     order = int(order)
     if order <= 1:
