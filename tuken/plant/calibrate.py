@@ -82,7 +82,13 @@ THROTTLE_STEP = 100
 
 
 def band_speeds() -> tuple[float, ...]:
-    """Centre speeds (rpm) of the five gain-scheduling bands of Section 4.4.2."""
+    """Centre speeds of the five gain-scheduling bands of Section 4.4.2.
+
+    Returns
+    -------
+    tuple of float
+        rpm.
+    """
     return tuple(0.5 * (a + b) for a, b in TARGETS["bands_rpm"])
 
 
@@ -91,14 +97,31 @@ def band_speeds() -> tuple[float, ...]:
 # --------------------------------------------------------------------------------------
 def step_records(params: PlantParameters, prefilter_rad_s: float = 1.45, rpm: float = IDLE_RPM,
                  noise: bool = False, seed: int = 0, settle_s: float = 1.0):
-    """Throttle and speed step records of the plant trimmed at zero torque.
+    """Throttle and speed step records of the plant trimmed at zero torque (the fast path of the fit).
 
     The operating points follow ``IDENT``: the throttle test runs at reference
     ``rpm + 100``; the speed test steps the reference from ``rpm + 100`` to ``rpm`` after
-    sample 250.  Returns two arrays of 500 prefiltered load-torque samples (ft-lb, true
-    filter output, no converter) -- the fast path of the fit.  The full procedure with
-    noise, converter and the START/IDENT torque adjustment is
-    ``SimulatedTestCell.step_tests``.
+    sample 250.  The full procedure with noise, converter and the START/IDENT torque
+    adjustment is ``SimulatedTestCell.step_tests``.
+
+    Parameters
+    ----------
+    params : PlantParameters
+    prefilter_rad_s : float
+        Torque prefilter (rad/s).
+    rpm : float
+        Base speed (rpm).
+    noise : bool
+        Add the plant's measurement and combustion noise.
+    seed : int
+        Noise seed.
+    settle_s : float
+        Time at the trimmed point before the record (s).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        500 prefiltered load-torque samples each (ft-lb, true filter output, no converter).
     """
     out = []
     for kind in ("throttle", "speed"):
@@ -119,11 +142,22 @@ def step_records(params: PlantParameters, prefilter_rad_s: float = 1.45, rpm: fl
 
 
 def static_gains(params: PlantParameters, rpm: float) -> tuple[float, float]:
-    """Steady-state throttle gain (ft-lb/step) and speed gain (ft-lb/rpm) at zero torque.
+    """Steady-state throttle and speed gains at zero torque, from the static model.
 
-    From the static model: the throttle gain is the load-torque change for +100 steps at
-    fixed speed, /100; the speed gain is the change for a -100 rpm speed change at fixed
-    lever, /100 (the sign convention of ``IDENT``'s downward speed step).
+    The throttle gain is the load-torque change for +100 steps at fixed speed, /100; the
+    speed gain is the change for a -100 rpm speed change at fixed lever, /100 (the sign
+    convention of ``IDENT``'s downward speed step).
+
+    Parameters
+    ----------
+    params : PlantParameters
+    rpm : float
+        Operating speed (rpm).
+
+    Returns
+    -------
+    (float, float)
+        ft-lb per step and ft-lb per rpm.
     """
     p = EngineDynoPlant(params, noise=False)
     s = p.trim(rpm, 0.0)

@@ -62,6 +62,26 @@ class StrategyConfig:
     models: tuple
     timing: str
 
+    def resolve(self, tau=None, models=None, observer=None) -> tuple:
+        """A strategy's arguments with this configuration's value wherever one is None.
+
+        Parameters
+        ----------
+        tau : float, optional
+            Desired closed-loop time constant (s).
+        models : sequence of int, optional
+            Candidate model structures.
+        observer : float or str, optional
+            Observer rule of the pole placement.
+
+        Returns
+        -------
+        tuple
+            ``(tau, models, observer)``.
+        """
+        return (self.tau if tau is None else tau, self.models if models is None else models,
+                self.observer if observer is None else observer)
+
     def as_dict(self) -> dict:
         """Returns
         -------

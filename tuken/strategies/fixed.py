@@ -68,9 +68,8 @@ class FixedController(_FixedRSTStrategy):
         super().__init__(antiwindup)
         cfg = get_config(config)
         self.config = cfg
-        tau = cfg.tau if tau is None else tau
-        models = cfg.models if models is None else models
-        self.observer = cfg.observer if observer is None else observer
+        tau, models, observer = cfg.resolve(tau, models, observer)
+        self.observer = observer
         self.ident_options = dict(ident_options or {})
         if model not in ("nominal-cell", "eq4.35"):
             raise ValueError(f"model must be 'nominal-cell' or 'eq4.35', got {model!r}")

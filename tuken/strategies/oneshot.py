@@ -212,9 +212,7 @@ class OneShot(_FixedRSTStrategy):
         super().__init__(antiwindup)
         cfg = get_config(config)
         self.config = cfg
-        tau = cfg.tau if tau is None else tau
-        models = cfg.models if models is None else models
-        observer = cfg.observer if observer is None else observer
+        tau, models, observer = cfg.resolve(tau, models, observer)
         if fsample is not None and (int(fsample) != fsample or not 1 <= int(fsample) <= 50):
             raise ValueError(f"fsample must be a whole number of Hz in 1..50, got {fsample!r}")
         self.fsample = None if fsample is None else int(fsample)

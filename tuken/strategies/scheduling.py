@@ -69,9 +69,8 @@ class GainScheduling(Strategy):
         super().__init__()
         cfg = get_config(config)
         self.config = cfg
-        tau = cfg.tau if tau is None else tau
-        models = cfg.models if models is None else models
-        self.observer = cfg.observer if observer is None else observer
+        tau, models, observer = cfg.resolve(tau, models, observer)
+        self.observer = observer
         self.ident_options = dict(ident_options or {})
         bands = tuple((float(a), float(b)) for a, b in bands)
         if not bands or any(b <= a for a, b in bands):
