@@ -38,7 +38,24 @@ _CMD = re.compile(r"^\s*(?:(?P<move>[+-]\d{4})|(?P<stop>@)|M(?P<slew>[+-])5)\s*$
 
 
 def format_move(n: int) -> str:
-    """The 9-character field of a relative move (``STEP``/``STEPP`` of ONESHOT); 0 -> stop."""
+    """The 9-character field of a relative move (``STEP``/``STEPP`` of ONESHOT).
+
+    Parameters
+    ----------
+    n : int
+        Steps (four digits at most); 0 is the stop command.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    TypeError
+        For a command that is not an int.
+    ValueError
+        For more than four digits.
+    """
     if isinstance(n, bool) or not isinstance(n, int):
         raise TypeError(f"step command must be an int, got {type(n).__name__}")
     if abs(n) > MAX_STEPS_PER_COMMAND:
@@ -49,9 +66,21 @@ def format_move(n: int) -> str:
 
 
 def parse_command(text: str):
-    """Parse one command (without CR): ``("move", n)``, ``("stop", 0)``, ``("slew", +-1)``.
+    """Parse one command (without CR).
 
-    Raises ValueError for anything else.
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    tuple
+        ``("move", n)``, ``("stop", 0)`` or ``("slew", +-1)``.
+
+    Raises
+    ------
+    ValueError
+        For anything else.
     """
     m = _CMD.match(text)
     if not m:
@@ -86,7 +115,22 @@ class ActuatorLinkError(ActuatorError):
 
 
 class Actuator(ABC):
-    """Relative step commands, slew and stop, with the 7 Hz rate limit."""
+    """Relative step commands, slew and stop, with the 7 Hz rate limit.
+
+    Parameters
+    ----------
+    clock : callable
+        Returns the time (s).
+    max_rate_hz : float
+        The actuator microprocessor's command rate limit (7 Hz, Section 5.6).
+    rate_tolerance_s : float
+        Allowance for the 50 Hz / 10 ms timing quantisation (s).
+
+    Raises
+    ------
+    ValueError
+        For a rate that is not positive.
+    """
 
     def __init__(self, clock=time.monotonic, max_rate_hz: float = 7.0, rate_tolerance_s: float = 0.015):
         if max_rate_hz <= 0:
@@ -102,7 +146,25 @@ class Actuator(ABC):
         """Deliver one command ("move", n) / ("stop", 0) / ("slew", +-1)."""
 
     def move(self, n: int) -> int:
-        """Relative move; returns the steps sent now (0 if held by the rate limit)."""
+        """Relative move (held steps are added and sent when the rate limit allows).
+
+        Parameters
+        ----------
+        n : int
+            Steps; positive opens.
+
+        Returns
+        -------
+        int
+            The steps sent now (0 if held by the rate limit).
+
+        Raises
+        ------
+        TypeError
+            For a command that is not an int.
+        ValueError
+            For a total beyond four digits.
+        """
         if isinstance(n, bool) or not isinstance(n, int):
             raise TypeError(f"step command must be an int, got {type(n).__name__}")
         total = self.pending + n
@@ -122,7 +184,13 @@ class Actuator(ABC):
         return total
 
     def poll(self) -> int:
-        """Send held steps if the rate limit allows; returns the steps sent."""
+        """Send held steps if the rate limit allows.
+
+        Returns
+        -------
+        int
+            The steps sent.
+        """
         if self.pending and self.clock() - self._last_send >= self.min_interval_s:
             return self.move(0)
         return 0
@@ -134,7 +202,12 @@ class Actuator(ABC):
         self._last_send = self.clock()
 
     def slew(self, direction: int) -> None:
-        """Start a slew (``M+5`` for direction > 0, ``M-5`` otherwise)."""
+        """Start a slew (``M+5`` for direction > 0, ``M-5`` otherwise); discards held steps.
+
+        Parameters
+        ----------
+        direction : int
+        """
         self.pending = 0
         self._send("slew", 1 if direction > 0 else -1)
         self._last_send = self.clock()
@@ -146,9 +219,28 @@ class Actuator(ABC):
 class SerialActuator(Actuator):
     """The real actuator over RS-232 (pyserial).
 
-    ``port``: a device (``"COM1"``, ``"/dev/ttyS0"``, a pseudo-terminal) or a pyserial URL;
-    or pass an open serial-like object as ``connection`` (tests).  ``timeout``: seconds to
-    wait for the echo.  9600 baud, 8N1 by default.
+    Parameters
+    ----------
+    port : str, optional
+        A device (``"COM1"``, ``"/dev/ttyS0"``, a pseudo-terminal) or a pyserial URL.
+    connection : serial-like, optional
+        An open connection instead of ``port`` (tests).
+    baudrate : int
+        9600 baud, 8N1 by default.
+    timeout : float
+        Seconds to wait for the echo.
+    expect_echo : bool
+        Check the drive's echo of every command.
+    clock : callable
+    max_rate_hz : float
+        The actuator microprocessor's command rate limit (7 Hz, Section 5.6).
+    rate_tolerance_s : float
+        Allowance for the 50 Hz / 10 ms timing quantisation (s).
+
+    Raises
+    ------
+    ValueError
+        Without a port or a connection.
     """
 
     def __init__(self, port: str | None = None, *, connection=None, baudrate: int = 9600, timeout: float = 0.5,
@@ -171,11 +263,27 @@ class SerialActuator(Actuator):
         self.transact(text)
 
     def transact(self, text: str) -> str:
-        """Write ``text + CR``; return the echo (checked) or '' without echo.
+        """Write ``text + CR`` and read the echo.
 
-        Raises :class:`ActuatorTimeout`, :class:`ActuatorProtocolError` or, for any
-        failure of the port itself (pyserial, termios, OS errors, a closed port),
-        :class:`ActuatorLinkError` -- always an :class:`ActuatorError`.
+        Parameters
+        ----------
+        text : str
+            One command.
+
+        Returns
+        -------
+        str
+            The echo (checked), or '' without echo.
+
+        Raises
+        ------
+        ActuatorTimeout
+            No echo in time.
+        ActuatorProtocolError
+            A garbled echo.
+        ActuatorLinkError
+            Any failure of the port itself (pyserial, termios, OS errors, a closed port); all
+            three are :class:`ActuatorError`.
         """
         try:
             return self._transact(text)
@@ -211,7 +319,18 @@ class SerialActuator(Actuator):
 
 
 class SimulatedActuator(Actuator):
-    """The simulated plant's actuator, driven directly (no serial line)."""
+    """The simulated plant's actuator, driven directly (no serial line).
+
+    Parameters
+    ----------
+    plant : tuken.plant.EngineDynoPlant
+    clock : callable, optional
+        Default: the plant's time.
+    max_rate_hz : float
+        The actuator microprocessor's command rate limit (7 Hz, Section 5.6).
+    rate_tolerance_s : float
+        Allowance for the 50 Hz / 10 ms timing quantisation (s).
+    """
 
     def __init__(self, plant, clock=None, max_rate_hz: float = 7.0, rate_tolerance_s: float = 0.015):
         super().__init__(clock or (lambda: plant.t), max_rate_hz, rate_tolerance_s)

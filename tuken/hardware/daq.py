@@ -35,7 +35,13 @@ class DAQ(ABC):
 
     @abstractmethod
     def write_count(self, count: int) -> None:
-        """Write the analog output (speed reference), 0..4095 counts."""
+        """Write the analog output (the speed reference).
+
+        Parameters
+        ----------
+        count : int
+            0..4095 counts.
+        """
 
     def close(self) -> None:  # pragma: no cover - nothing to release in the simulation
         pass
@@ -46,6 +52,12 @@ class SimulatedDAQ(DAQ):
 
     ``plant.torque_override`` (fault injection) replaces the load-cell reading; a NaN
     there is returned as a NaN voltage (a failed channel read).
+
+    Parameters
+    ----------
+    plant : tuken.plant.EngineDynoPlant
+    lock : threading.Lock, optional
+        Held while writing the output (an emulator thread shares the plant).
     """
 
     def __init__(self, plant, lock=None):
@@ -53,6 +65,13 @@ class SimulatedDAQ(DAQ):
         self.lock = lock
 
     def read_volts(self):
+        """The three channels' voltages from the plant's converter counts.
+
+        Returns
+        -------
+        (float, float, float)
+            Speed, torque and actuator-position volts.
+        """
         p = self.plant
         c = p.counts
         k = 10.0 / 4095.0
@@ -63,6 +82,13 @@ class SimulatedDAQ(DAQ):
         return c[0] * k - 5.0, vt, c[2] * k - 5.0
 
     def write_count(self, count: int) -> None:
+        """Write the speed-reference output to the plant.
+
+        Parameters
+        ----------
+        count : int
+            0..4095 counts.
+        """
         if self.lock is None:
             self.plant.write_speed_count(count)
         else:

@@ -37,10 +37,20 @@ def _num(v: float) -> str:
 
 
 class Journal:
-    """Append-only journal of one run at ``path`` (a new file, or an existing empty one).
+    """Append-only journal of one run (JSON lines: samples, commands, references, trips).
 
-    Raises FileExistsError for a file that already holds data: a journal is never
-    appended to by a second run.
+    Parameters
+    ----------
+    path : path
+        A new file, or an existing empty one.
+    fsync : bool
+        ``os.fsync`` after every line (slow; the file is line-buffered anyway).
+
+    Raises
+    ------
+    FileExistsError
+        For a file that already holds data or is locked by another run: a journal is never
+        appended to by a second run.
     """
 
     def __init__(self, path, fsync: bool = False):
@@ -76,13 +86,31 @@ class Journal:
             os.fsync(self._f.fileno())
 
     def sample(self, t: float, speed: float, torque: float, pos_v: float) -> None:
-        """Append one measurement (fast path: no json.dumps)."""
+        """Append one measurement (fast path: no json.dumps).
+
+        Parameters
+        ----------
+        t : float
+            Cell time (s).
+        speed, torque, pos_v : float
+            rpm, ft-lb, V.
+        """
         self._write(f'{{"k":"s","t":{_num(t)},"n":{self.n_samples},"speed":{_num(speed)},'
                     f'"torque":{_num(torque)},"pos_v":{_num(pos_v)}}}\n')
         self.n_samples += 1
 
     def event(self, t: float, event: str, **data) -> None:
-        """Append an event (commands, references, trips, procedure steps)."""
+        """Append an event (commands, references, trips, procedure steps).
+
+        Parameters
+        ----------
+        t : float
+            Cell time (s).
+        event : str
+            Its name.
+        **data
+            Its fields (JSON; anything else as ``str``).
+        """
         d = {"k": "e", "t": float(t), "event": str(event)}
         d.update(data)
         self._write(json.dumps(d, default=str) + "\n")
@@ -100,10 +128,21 @@ class Journal:
 
 
 def read_journal(path) -> list[dict]:
-    """All complete lines of a journal as dicts (a truncated last line is skipped).
+    """All complete lines of a journal (a truncated last line is skipped).
 
-    Raises ValueError if the file holds more than one run (a second header line, or a
-    sample counter ``n`` that does not continue), naming the file and the line.
+    Parameters
+    ----------
+    path : path
+
+    Returns
+    -------
+    list of dict
+
+    Raises
+    ------
+    ValueError
+        If the file holds more than one run (a second header line, or a sample counter ``n``
+        that does not continue), naming the file and the line.
     """
     out = []
     headers = 0
@@ -132,7 +171,17 @@ def read_journal(path) -> list[dict]:
 
 
 def journal_samples(path) -> dict:
-    """The samples of a journal as arrays: ``t``, ``speed``, ``torque``, ``pos_v``."""
+    """The samples of a journal as arrays.
+
+    Parameters
+    ----------
+    path : path
+
+    Returns
+    -------
+    dict
+        ``t``, ``speed``, ``torque``, ``pos_v`` (numpy arrays).
+    """
     rows = [r for r in read_journal(path) if r.get("k") == "s"]
     return {k: np.array([r[k] for r in rows], dtype=float) for k in ("t", "speed", "torque", "pos_v")}
 
@@ -148,10 +197,24 @@ SECOND_FIELDS = ("second", "time_s", "ref_speed_rpm", "ref_load_torque_ftlb", "s
 
 
 def check_out_dir(path, what: str = "--out") -> str:
-    """Check an output directory before any work: a clear error naming ``what``.
+    """Check an output directory before any work.
 
-    Refuses an empty name, an existing non-directory, a directory that already holds a
-    run (a status file) and a place where nothing can be written.  Returns the path.
+    Parameters
+    ----------
+    path : path
+    what : str
+        The argument named in the error (``--out``).
+
+    Returns
+    -------
+    str
+        The path.
+
+    Raises
+    ------
+    ValueError
+        For an empty name, an existing non-directory, a directory that already holds a run
+        (a status file) and a place where nothing can be written; one line naming ``what``.
     """
     p = os.fspath(path) if path is not None else ""
     if not p.strip():
@@ -185,6 +248,18 @@ class RunRecord:
     ``seconds.csv`` (flushed per line).  At the end :meth:`finish` writes the final
     status (``completed``/``stopped``, where and why).  A run killed with SIGKILL leaves
     ``state: "running"`` with a dead pid; :func:`read_run_record` reports that.
+
+    Parameters
+    ----------
+    path : path
+        The run directory.
+    meta : dict, optional
+        Fields written into ``status.json`` (strategy, seed, cell ...).
+
+    Raises
+    ------
+    ValueError
+        From :func:`check_out_dir`, or when another run holds the directory's lock.
     """
 
     def __init__(self, path, meta: dict | None = None):
@@ -222,13 +297,36 @@ class RunRecord:
         os.replace(tmp, os.path.join(self.path, STATUS_NAME))
 
     def second(self, j: int, time_s: float, ref_speed: float, ref_load: float, speed: float, load: float) -> None:
-        """Append the per-second record ``j`` (as measured; flushed at once)."""
+        """Append the per-second record ``j`` (as measured; flushed at once).
+
+        Parameters
+        ----------
+        j : int
+            Second of the cycle.
+        time_s : float
+            Cell time of the read (s).
+        ref_speed, ref_load : float
+            The reference sent (rpm, ft-lb).
+        speed, load : float
+            The read (rpm, ft-lb).
+        """
         self._csv.writerow([int(j)] + [_num(v) if math.isfinite(v) else "" for v in
                                        (time_s, ref_speed, ref_load, speed, load)])
         self.n_seconds += 1
 
     def finish(self, completed: bool, reason: str = "", stopped_at_s: float = math.nan, **extra) -> None:
-        """Write the final status and release the lock."""
+        """Write the final status and release the lock.
+
+        Parameters
+        ----------
+        completed : bool
+        reason : str
+            Why the run stopped.
+        stopped_at_s : float
+            Where in the cycle (s; NaN for a completed run).
+        **extra
+            More fields of ``status.json``.
+        """
         if self.finished:
             return
         self.finished = True
@@ -274,6 +372,11 @@ def read_run_record(path) -> dict:
     the last journaled sample), ``n_samples``, ``n_seconds`` (per-second records on disk),
     ``trips`` (reasons journaled), ``seconds`` (dict of arrays) and ``status`` (the raw
     status document).
+
+    Parameters
+    ----------
+    path : path
+        The run directory.
     """
     p = os.fspath(path)
     with open(os.path.join(p, STATUS_NAME), encoding="utf-8") as fh:

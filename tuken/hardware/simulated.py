@@ -91,6 +91,12 @@ class SimulatedTestCell(TestCell):
         self.seed = seed
 
     def describe(self) -> dict:
+        """Returns
+        -------
+        dict
+            :meth:`TestCell.describe` plus the model, prefilter, turbocharger, seed and the
+            serial-loss probability (Section 5.6).
+        """
         d = super().describe()
         d.update({"cell": "SimulatedTestCell", "model": self.model, "prefilter_rad_s": self.plant.prefilter_rad_s,
                   "turbocharged": self.plant.turbocharged, "seed": self.seed,
@@ -123,8 +129,22 @@ def emulated_test_cell(faults: Faults | None = None, prefilter_rad_s: float = 1.
     """A :class:`TestCell` whose actuator is the real :class:`SerialActuator` over a pty.
 
     The emulator (:class:`~tuken.hardware.emulator.ActuatorEmulator`) serves the plant's
-    actuator on a pseudo-terminal; ``faults`` injects serial faults.  Closing the cell
-    closes the port and the emulator.
+    actuator on a pseudo-terminal.  Closing the cell closes the port and the emulator.
+
+    Parameters
+    ----------
+    faults : Faults, optional
+        Serial faults to inject.
+    prefilter_rad_s, turbocharged, seed, params, journal, speedup
+        As for :class:`SimulatedTestCell`.
+    timeout : float
+        Echo timeout of the serial driver (s).
+    **kw
+        Keywords of :class:`TestCell`.
+
+    Returns
+    -------
+    TestCell
     """
     lock = threading.RLock()
     plant = EngineDynoPlant(params, prefilter_rad_s=prefilter_rad_s, turbocharged=turbocharged, seed=seed)
@@ -134,9 +154,22 @@ def emulated_test_cell(faults: Faults | None = None, prefilter_rad_s: float = 1.
 
 def serial_cell(plant, emulator, lock, timeout: float = 0.5, journal=None, speedup: float | None = None,
                 **kw) -> TestCell:
-    """The cell over ``emulator`` (anything with ``port`` and ``close()``): the serial driver on
-    its port, the plant's converter, a simulated clock.  ``emulator`` is closed with the cell
-    (or here, if the port cannot be opened)."""
+    """The cell over an emulator: the serial driver on its port, the plant's converter, a simulated clock.
+
+    Parameters
+    ----------
+    plant : tuken.plant.EngineDynoPlant
+    emulator : object with ``port`` and ``close()``
+        Closed with the cell (or here, if the port cannot be opened).
+    lock : threading.RLock
+        Shared by the cell, the converter and the emulator.
+    timeout, journal, speedup, **kw
+        As for :func:`emulated_test_cell`.
+
+    Returns
+    -------
+    TestCell
+    """
     clock = SimulatedClock(plant, lock=lock, speedup=speedup)
     lim = kw.get("limits") or SafetyLimits()
     try:

@@ -137,14 +137,45 @@ class PlantParameters:
             raise ValueError("governor effective stiffness K - m*lam*w_g^2 must stay positive up to 3200 rpm")
 
     def replace(self, **changes) -> PlantParameters:
-        """A copy with some parameters changed (a different engine)."""
+        """A copy with some parameters changed (a different engine).
+
+        Parameters
+        ----------
+        **changes
+            Parameter name -> new value.
+
+        Returns
+        -------
+        PlantParameters
+        """
         return replace(self, **changes)
 
     def as_dict(self) -> dict:
+        """Returns
+        -------
+        dict
+            Parameter name -> value (units in the names).
+        """
         return asdict(self)
 
     @classmethod
     def from_dict(cls, d: dict) -> PlantParameters:
+        """Parameters from a dict (``cell_calibrated.json``'s ``parameters``).
+
+        Parameters
+        ----------
+        d : dict
+            Parameter name -> value.
+
+        Returns
+        -------
+        PlantParameters
+
+        Raises
+        ------
+        ValueError
+            For an unknown parameter name.
+        """
         names = {f.name for f in fields(cls)}
         unknown = set(d) - names
         if unknown:
@@ -156,7 +187,11 @@ def load_calibrated() -> PlantParameters:
     """The calibrated parameters shipped in ``tuken/data/cell_calibrated.json``.
 
     Falls back to the uncalibrated defaults of :class:`PlantParameters` if the file is
-    missing (documented fallback; :mod:`tuken.plant.calibrate` writes it).
+    missing (documented fallback; :func:`tuken.plant.calibrate.save_calibration` writes it).
+
+    Returns
+    -------
+    PlantParameters
     """
     try:
         text = resources.files("tuken.data").joinpath("cell_calibrated.json").read_text()
@@ -185,6 +220,12 @@ class OpenLoopRun:
     actuator_steps: np.ndarray
 
     def plot(self):
+        """Speed, load torque and actuator position of the run against time.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         import matplotlib.pyplot as plt
         fig, ax = plt.subplots(3, 1, sharex=True, figsize=(8, 6))
         ax[0].plot(self.time_s, self.speed_rpm)
@@ -278,7 +319,17 @@ class EngineDynoPlant:
         return v
 
     def full_load_fuel(self, rpm: float) -> float:
-        """Largest fuel per stroke (mm^3) the full-load stop allows at a speed."""
+        """Largest fuel per stroke the full-load stop allows at a speed.
+
+        Parameters
+        ----------
+        rpm : float
+
+        Returns
+        -------
+        float
+            mm^3 per stroke.
+        """
         xs, ys = self._fl_rpm, self._fl_q
         if rpm <= xs[0]:
             return ys[0]
@@ -289,7 +340,18 @@ class EngineDynoPlant:
         return ys[-1]
 
     def lever_in(self, steps: float | None = None) -> float:
-        """Throttle (speed-lever) position in inches for an actuator position in steps."""
+        """Throttle (speed-lever) position for an actuator position.
+
+        Parameters
+        ----------
+        steps : float, optional
+            Actuator steps (default: the actuator's present position).
+
+        Returns
+        -------
+        float
+            Inches.
+        """
         s = self.actuator.steps if steps is None else steps
         return s / self.params.act_steps_per_in
 
@@ -302,17 +364,46 @@ class EngineDynoPlant:
 
     # ------------------------------------------------------------------ inputs
     def command_steps(self, n: int) -> bool:
-        """Relative actuator command (steps, + opens); returns False if the actuator lost it."""
+        """Relative actuator command.
+
+        Parameters
+        ----------
+        n : int
+            Steps; positive opens.
+
+        Returns
+        -------
+        bool
+            False if the actuator lost it (the serial-loss fault of Section 5.6).
+        """
         return self.actuator.command(int(n), self.t)
 
     def slew(self, direction: int) -> None:
+        """Slew the actuator (``M+5`` / ``M-5``) until stopped.
+
+        Parameters
+        ----------
+        direction : int
+            +1 opens, -1 closes.
+        """
         self.actuator.slew(direction, self.t)
 
     def stop_actuator(self) -> None:
         self.actuator.stop(self.t)
 
     def write_speed_count(self, count: int) -> None:
-        """The analog output to the dynamometer controller (0..4095 counts)."""
+        """The analog output to the dynamometer controller.
+
+        Parameters
+        ----------
+        count : int
+            0..4095 counts.
+
+        Raises
+        ------
+        ValueError
+            For a count outside 0..4095.
+        """
         c = int(count)
         if not 0 <= c <= 4095:
             raise ValueError(f"speed-reference count must lie in 0..4095, got {count!r}")
@@ -320,6 +411,12 @@ class EngineDynoPlant:
         self.wset = speed_from_reference_count(c)
 
     def set_speed_reference(self, rpm: float) -> None:
+        """Speed reference through the listing's output calibration (:func:`~tuken.plant.blocks.speed_reference_count`).
+
+        Parameters
+        ----------
+        rpm : float
+        """
         self.write_speed_count(speed_reference_count(rpm))
 
     # ------------------------------------------------------------------ dynamics
@@ -364,26 +461,58 @@ class EngineDynoPlant:
         return a + self._ref_frac * (buf[(self._ref_i - self._ref_n - 1) % nb] - a)
 
     def advance(self, seconds: float) -> None:
-        """Advance by a whole number of base periods (rounded up; at least zero)."""
+        """Advance by a whole number of 50 Hz base periods (rounded up; at least zero).
+
+        Parameters
+        ----------
+        seconds : float
+        """
         n = int(math.ceil(seconds / self.dt - 1e-9))
         for _ in range(max(n, 0)):
             self.step()
 
     # ------------------------------------------------------------------ operating points
     def steady_torque(self, rpm: float, steps: float) -> float:
-        """Steady load torque (ft-lb) at a held speed and actuator position (static model)."""
+        """Steady load torque at a held speed and actuator position (static model).
+
+        Parameters
+        ----------
+        rpm : float
+        steps : float
+            Actuator position (steps).
+
+        Returns
+        -------
+        float
+            ft-lb.
+        """
         g = self.governor
         x = g.static_x(rpm, steps / self.params.act_steps_per_in)
         q = min(max(g.fuel(x), 0.0), self.full_load_fuel(rpm))
         return self.params.ke_ftlb_mm3 * q - self.dyno.friction(rpm)
 
     def trim(self, rpm: float, torque_ftlb: float = 0.0) -> float:
-        """Put the plant in steady state at a speed and load torque; returns actuator steps.
+        """Put the plant in steady state at a speed and load torque.
 
         The actuator position is found by bisection on the static model and all states
         (governor, delay line, turbo, dynamometer integral, prefilter) are set to the
         equilibrium; the speed reference is set to ``rpm`` (through the output count).
-        Raises ValueError if the torque is not reachable at that speed.
+
+        Parameters
+        ----------
+        rpm : float
+        torque_ftlb : float
+            Load torque (ft-lb).
+
+        Returns
+        -------
+        float
+            The actuator position (steps).
+
+        Raises
+        ------
+        ValueError
+            If the torque is not reachable at that speed.
         """
         self.set_speed_reference(rpm)
         rpm = self.wset
@@ -424,10 +553,25 @@ class EngineDynoPlant:
     def simulate_open_loop(self, commands, speed_ref_rpm) -> OpenLoopRun:
         """Run open loop: ``commands[k]`` relative steps and ``speed_ref_rpm[k]`` at period k.
 
-        Both are sequences of equal length (one entry per 50 Hz period; a scalar speed
-        reference is broadcast).  The command of period k is issued at the start of the
-        period; outputs are those at the end of it.  This is the fast path for long runs:
-        one tight loop, no per-sample Python objects.
+        The command of period k is issued at the start of the period; outputs are those at the
+        end of it.  This is the fast path for long runs: one tight loop, no per-sample Python
+        objects.
+
+        Parameters
+        ----------
+        commands : array_like
+            One relative command (steps) per 50 Hz period.
+        speed_ref_rpm : float or array_like
+            Speed reference per period (a scalar is broadcast).
+
+        Returns
+        -------
+        OpenLoopRun
+
+        Raises
+        ------
+        ValueError
+            For non-finite commands or references.
         """
         cmd = np.asarray(commands, dtype=float).ravel()
         ref = np.broadcast_to(np.asarray(speed_ref_rpm, dtype=float), cmd.shape).ravel()
@@ -466,6 +610,11 @@ class EngineDynoPlant:
                            out[4], out[5], out[6], out[7], out[8])
 
     def describe(self) -> dict:
+        """Returns
+        -------
+        dict
+            The plant's options, seed and parameters.
+        """
         return {"cell": "EngineDynoPlant", "prefilter_rad_s": self.prefilter_rad_s,
                 "turbocharged": self.turbocharged, "seed": self.seed, "noise": self.noise,
                 "parameters": self.params.as_dict()}

@@ -151,10 +151,21 @@ def _printed(name: str) -> dict:
 
 
 class IdentifiedModels:
-    """The node models of the identified cell for one prefilter.
+    """The node models of the identified cell for one prefilter (Tables 6.8-6.9, Eqs 6.23-6.24).
 
     Attributes: ``rpm`` (node speeds), ``throttle`` and ``speed`` -- arrays of rows
-    ``(delay_s, a1, a2, b1, b2)`` per node; ``prefilter_rad_s``; ``noise_target_ftlb``.
+    ``(delay_s, a1, a2, b1, b2)`` per node; ``prefilter_rad_s``; ``noise_target_ftlb``;
+    ``idle_model`` (Eq 4.35, kept for reference, not a node).
+
+    Parameters
+    ----------
+    prefilter_rad_s : float
+        1.45 or 6.5 rad/s (the prefilters with printed models).
+
+    Raises
+    ------
+    ValueError
+        For another prefilter.
     """
 
     def __init__(self, prefilter_rad_s: float = 1.45):
@@ -185,23 +196,66 @@ class IdentifiedModels:
         self.noise_target_ftlb = noise_target()
 
     def at(self, path: str, rpm: float) -> tuple:
-        """``(delay_s, a1, a2, b1, b2)`` of ``path`` (``"throttle"``/``"speed"``) at a speed."""
+        """The path's model at a speed, interpolated linearly between the nodes.
+
+        Parameters
+        ----------
+        path : str
+            ``"throttle"`` or ``"speed"``.
+        rpm : float
+
+        Returns
+        -------
+        tuple of float
+            ``(delay_s, a1, a2, b1, b2)`` of ``(b1 s + b2)/(s^2 + a1 s + a2) e^{-delay_s s}``.
+        """
         arr = {"throttle": self.throttle, "speed": self.speed}[path]
         return tuple(float(np.interp(rpm, self.rpm, arr[:, k])) for k in range(5))
 
     def transfer_function(self, path: str, rpm: float):
-        """The path's model at ``rpm`` as ``(control.TransferFunction, delay_s)``."""
+        """The path's model at a speed as a python-control transfer function.
+
+        Parameters
+        ----------
+        path : str
+            ``"throttle"`` or ``"speed"``.
+        rpm : float
+
+        Returns
+        -------
+        (control.TransferFunction, float)
+            The delay-free model and its delay (s).
+        """
         import control
         d, a1, a2, b1, b2 = self.at(path, rpm)
         num = [b1, b2] if b1 else [b2]
         return control.TransferFunction(num, [1.0, a1, a2]), d
 
     def dc_gain(self, path: str, rpm) -> np.ndarray:
+        """The path's static gain ``K = b2/a2`` at a speed, interpolated between the nodes.
+
+        Parameters
+        ----------
+        path : str
+            ``"throttle"`` or ``"speed"``.
+        rpm : float or array_like
+
+        Returns
+        -------
+        numpy.ndarray
+            ft-lb per step (throttle) or per rpm (speed).
+        """
         arr = {"throttle": self.throttle, "speed": self.speed}[path]
         return np.interp(rpm, self.rpm, arr[:, 4] / arr[:, 2])
 
     def table(self) -> list[dict]:
-        """The node models as rows (for the book)."""
+        """The node models as rows (for the book).
+
+        Returns
+        -------
+        list of dict
+            ``rpm``, ``path``, ``delay_s``, ``a1``, ``a2``, ``b1``, ``b2``, ``K``, ``zeta``, ``wn``.
+        """
         out = []
         for i, n in enumerate(self.rpm):
             for path, arr in (("throttle", self.throttle), ("speed", self.speed)):
@@ -212,8 +266,15 @@ class IdentifiedModels:
 
 
 def noise_target() -> float:
-    """Stationary std (ft-lb) of the identified cell's torque noise with the 1.45 rad/s
-    prefilter: ``sqrt((SSE_6.1 + SSE_6.3)/(2 N_SSE))`` from case 2 of Tables 6.1 and 6.3."""
+    """Stationary SD of the identified cell's torque noise with the 1.45 rad/s prefilter.
+
+    ``sqrt((SSE_6.1 + SSE_6.3)/(2 N_SSE))`` from case 2 of Tables 6.1 and 6.3.
+
+    Returns
+    -------
+    float
+        ft-lb.
+    """
     sse = []
     for name in ("table_6_1", "table_6_3"):
         t = _printed(name)
@@ -224,7 +285,17 @@ def noise_target() -> float:
 
 
 def identified_models(prefilter_rad_s: float = 1.45) -> IdentifiedModels:
-    """The node models (cached per prefilter)."""
+    """The node models (cached per prefilter).
+
+    Parameters
+    ----------
+    prefilter_rad_s : float
+        1.45 or 6.5 rad/s.
+
+    Returns
+    -------
+    IdentifiedModels
+    """
     key = float(prefilter_rad_s)
     m = _MODELS.get(key)
     if m is None:
@@ -426,7 +497,19 @@ class IdentifiedPlant(EngineDynoPlant):
 
     # ------------------------------------------------------------------ operating points
     def steady_torque(self, rpm: float, steps: float) -> float:
-        """Steady load torque (ft-lb) at a held speed (= reference) and actuator position."""
+        """Steady load torque at a held speed (= reference) and actuator position.
+
+        Parameters
+        ----------
+        rpm : float
+        steps : float
+            Actuator position (steps).
+
+        Returns
+        -------
+        float
+            ft-lb.
+        """
         nop = self._nop
         self._nop = rpm
         try:
@@ -436,8 +519,23 @@ class IdentifiedPlant(EngineDynoPlant):
         return wp + wd
 
     def trim(self, rpm: float, torque_ftlb: float = 0.0) -> float:
-        """Steady state at a speed and load torque; returns actuator steps (see
-        :meth:`EngineDynoPlant.trim`)."""
+        """Steady state at a speed and load torque (see :meth:`EngineDynoPlant.trim`).
+
+        Parameters
+        ----------
+        rpm : float
+        torque_ftlb : float
+
+        Returns
+        -------
+        float
+            The actuator position (steps).
+
+        Raises
+        ------
+        ValueError
+            If the torque is not reachable at that speed.
+        """
         self.set_speed_reference(rpm)
         rpm = self.wset
         lo, hi = self._limits(rpm)
@@ -458,6 +556,12 @@ class IdentifiedPlant(EngineDynoPlant):
         return steps
 
     def describe(self) -> dict:
+        """Returns
+        -------
+        dict
+            The physical plant's description with ``model="identified"``, the idle position and
+            the noise scale.
+        """
         d = super().describe()
         d.update(cell="IdentifiedPlant", model="identified", p_idle_steps=self.p_idle,
                  noise_scale=self.noise_scale, noise_target_ftlb=self.models.noise_target_ftlb)
