@@ -66,6 +66,13 @@ def zoh2(a1: float, a2: float, b: float, h: float):
 
     Returns ``(b1, b2, ad1, ad2)`` of ``(b1 z + b2)/(z^2 + ad1 z + ad2)``.  Plain floats;
     a repeated pole is moved apart by a relative 1e-7 (error far below 1e-6).
+
+    Parameters
+    ----------
+    a1, a2, b : float
+        The continuous model.
+    h : float
+        Sampling period (s).
     """
     disc = a1 * a1 - 4.0 * a2
     if abs(disc) < 1e-7 * max(1.0, a1 * a1):
@@ -109,6 +116,18 @@ def control2i(b1: float, b2: float, ad1: float, ad2: float, a: float):
     Solves ``(z^2+ad1 z+ad2)(z-1)(z+r) + (b1 z+b2)(s0 z^2+s1 z+s2) = (z-a)^4`` and
     returns ``R, S, T`` (lists, descending powers): ``R = (z-1)(z+r)``,
     ``T = (1-a)^2/(b1+b2) (z-a)^2``.
+
+    Parameters
+    ----------
+    b1, b2, ad1, ad2 : float
+        The discrete plant.
+    a : float
+        Desired pole ``exp(-h/tau)``.
+
+    Raises
+    ------
+    ArithmeticError
+        For a singular Diophantine system or ``B(1) = 0``.
     """
     c1, c2, c3 = ad1 - 1.0, ad2 - ad1, -ad2
     d1, d2, d3, d4 = -4 * a, 6 * a * a, -4 * a ** 3, a ** 4
@@ -125,7 +144,23 @@ def control2i(b1: float, b2: float, ad1: float, ad2: float, a: float):
 
 
 def safe_design(h: float = 0.2, tau: float = 0.25, theta=THETA_EQ_4_35):
-    """The safe controller and feedforward (Eqs 5.23-5.25, 5.31) computed from Eq 4.35."""
+    """The safe controller and feedforward (Eqs 5.23-5.25, 5.31) computed from Eq 4.35.
+
+    Parameters
+    ----------
+    h : float
+        Control period (s).
+    tau : float
+        Desired time constant (s).
+    theta : sequence of float
+        ``(a1, a2, b_throttle, b_speed)`` of Eq 4.35.
+
+    Returns
+    -------
+    dict
+        ``R``, ``S``, ``T``, the Smith model ``b``, ``a`` and the feedforward ``ff_num``,
+        ``ff_den`` (lists).
+    """
     b1, b2, ad1, ad2 = zoh2(theta[0], theta[1], theta[2], h)
     bd1, bd2, _, _ = zoh2(theta[0], theta[1], theta[3], h)
     R, S, T = control2i(b1, b2, ad1, ad2, math.exp(-h / tau))
@@ -157,6 +192,13 @@ class PoissonMoments:
     transport in each filter, as the ZOH discretisation of a strictly proper filter has).
     Implemented as the three listing filters (first, second and third order, each fed by
     the input) rather than a chain, so that it reproduces the listing's coefficients.
+
+    Parameters
+    ----------
+    h : float
+        Sampling period (s).
+    lam : float
+        Poisson filter pole (rad/s).
     """
 
     def __init__(self, h: float = 0.02, lam: float = 1.0):
@@ -178,6 +220,16 @@ class PoissonMoments:
         self.y = [[0.0] * 3 for _ in range(3)]
 
     def update(self, x: float):
+        """Parameters
+        ----------
+        x : float
+            The new sample.
+
+        Returns
+        -------
+        list of float
+            ``[m1, m2, m3]``.
+        """
         xs = self.x
         out = []
         for k, (b, a) in enumerate(self.co):
@@ -202,6 +254,19 @@ class UDEstimator:
     Holds its factors as plain lists, because the adaptive regulator updates it 50 times per
     second and resets its parameters on a fallback; equals :class:`tuken.ident.UDRLS`
     (``form="rud"``) step by step (tested).
+
+    Parameters
+    ----------
+    n : int
+        Number of parameters.
+    p0 : float
+        Initial covariance ``P(0) = p0 I``.
+    theta0 : sequence of float, optional
+        Initial parameters (default zeros).
+    sigma : float
+        Ydstie's ``sigma`` (Eq 5.35).
+    lam_min : float or None
+        Lower bound of the forgetting factor.
     """
 
     def __init__(self, n: int, p0: float = 1e6, theta0=None, sigma: float = 0.5, lam_min: float = 0.95):
@@ -213,12 +278,46 @@ class UDEstimator:
         self.lam = 1.0
 
     def quadratic_form(self, phi) -> float:
+        """Parameters
+        ----------
+        phi : sequence of float
+            Regressor.
+
+        Returns
+        -------
+        float
+            ``phi^T P phi``.
+        """
         return ud_quadratic_form(self.U, self.D, phi)
 
     def error(self, phi, y) -> float:
+        """Parameters
+        ----------
+        phi : sequence of float
+            Regressor.
+        y : float
+            Output.
+
+        Returns
+        -------
+        float
+            The prediction error ``y - theta^T phi``.
+        """
         return y - sum(t * p for t, p in zip(self.theta, phi))
 
     def forgetting(self, phi, err) -> float:
+        """Parameters
+        ----------
+        phi : sequence of float
+            Regressor.
+        err : float
+            Prediction error.
+
+        Returns
+        -------
+        float
+            Ydstie's forgetting factor (Eqs 5.33-5.35), at least ``lam_min``.
+        """
         w = self.quadratic_form(phi)
         nk = 1.0 - w - err * err / self.sigma
         lam = 0.5 * (nk + math.sqrt(nk * nk + 4.0 * w))
@@ -227,6 +326,20 @@ class UDEstimator:
         return lam
 
     def update(self, phi, y, lam: float = 1.0) -> float:
+        """Parameters
+        ----------
+        phi : sequence of float
+            Regressor.
+        y : float
+            Output.
+        lam : float
+            Forgetting factor.
+
+        Returns
+        -------
+        float
+            The prediction error before the update.
+        """
         err = y - sum(t * p for t, p in zip(self.theta, phi))
         ud_update(self.U, self.D, self.theta, phi, err, lam)
         self.lam = lam
@@ -281,7 +394,15 @@ class AdaptiveRegulator(Strategy):
         self.antiwindup = bool(antiwindup)
 
     def prepare(self, cell, rng=None) -> None:
-        """No step tests: the model structure and delay are fixed (Section 4.5)."""
+        """No step tests: the model structure and delay are fixed (Section 4.5).
+
+        Parameters
+        ----------
+        cell : tuken.cell.Cell
+            The test cell.
+        rng : numpy.random.Generator, optional
+            Unused (the preparation is deterministic given the cell).
+        """
         self.timing = Timing(periods_per_second=5, reads_per_period=self.READS,
                              speed_output_period=self.DELAY_PERIODS, delay_periods=self.DELAY_PERIODS)
         self.safe = _listing_safe(self.tau)
@@ -291,6 +412,13 @@ class AdaptiveRegulator(Strategy):
         self.prepared = True
 
     def begin(self, torque0: float, speed0: float) -> None:
+        """Parameters
+        ----------
+        torque0 : float
+            The averaged idle torque (``AVE``, ft-lb).
+        speed0 : float
+            Idle speed (rpm).
+        """
         sd = self.safe
         self.ave = float(torque0)
         self.law = RSTLaw(sd["R"], sd["S"], sd["T"], sd["b"], sd["a"], self.DELAY_PERIODS,
@@ -321,6 +449,21 @@ class AdaptiveRegulator(Strategy):
                 "ff_num": [bd1, bd2], "ff_den": [b1, b2]}, ""
 
     def control(self, sample: Measurement, r: float, de: float, u_prev: float) -> Action:
+        """Parameters
+        ----------
+        sample : tuken.cell.Measurement
+            The read of this period.
+        r : float
+            Load-torque reference (ft-lb).
+        de : float
+            Speed-reference change since the cycle start (rpm).
+        u_prev : float
+            Counts sent since the cycle start.
+
+        Returns
+        -------
+        Action
+        """
         if self.t_start is None:
             self.t_start = sample.t
         fallback = self._reset_reason
@@ -356,6 +499,15 @@ class AdaptiveRegulator(Strategy):
 
     # ---- per read (50 Hz)
     def observe(self, sample: Measurement, u: float, de: float) -> None:
+        """Parameters
+        ----------
+        sample : tuken.cell.Measurement
+            The read.
+        u : float
+            Counts sent since the cycle start.
+        de : float
+            Speed-reference change since the cycle start (rpm).
+        """
         y = sample.torque_ftlb - self.ave
         ut = self.cmd_hist[self.DELAY_PERIODS]
         us = self.s_hist[self.DELAY_PERIODS]
@@ -389,6 +541,11 @@ class AdaptiveRegulator(Strategy):
                 self._reset_reason = why + ": parameters reset to Eq 4.35"
 
     def describe(self) -> dict:
+        """Returns
+        -------
+        dict
+            :meth:`Strategy.describe` plus the estimator's and the fallbacks' counts.
+        """
         d = super().describe()
         d.update(n_updates=getattr(self, "n_updates", 0), n_resets=getattr(self, "n_resets", 0),
                  n_safe_periods=getattr(self, "n_safe", 0))

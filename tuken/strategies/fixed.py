@@ -99,6 +99,13 @@ class FixedController(_FixedRSTStrategy):
         return out
 
     def prepare(self, cell, rng=None) -> None:
+        """Parameters
+        ----------
+        cell : tuken.cell.Cell
+            The test cell.
+        rng : numpy.random.Generator, optional
+            Unused (the preparation is deterministic given the cell).
+        """
         cell_model = _cell_model(cell)
         gp, gd = self._nominal_models(cell_model)
         kw = {"h": 0.2} if self.model == "eq4.35" else {}

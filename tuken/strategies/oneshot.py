@@ -54,6 +54,27 @@ class OneShotDesign:
     (delay-free throttle model at ``h``), ``placement`` (``PolePlacementDesign``),
     ``ff`` (``FeedforwardDesign``), ``ff_num``/``ff_den`` (compensator with its extra
     delay folded in), ``problems`` (reasons the design is doubtful), ``R``, ``S``, ``T``.
+
+    Parameters
+    ----------
+    gp, gd : Candidate-like
+        The throttle-torque and speed-torque models (``num``, ``den`` continuous, descending
+        powers of s, ``delay_s``).
+    cancel_zeros : bool
+        Cancel the plant zeros (Eq 5.16) or not (Eq 5.19).
+    tau : float
+        Desired closed-loop time constant (s).
+    observer : float or str
+        Observer rule of :func:`tuken.design.pole_placement` (``"listing"`` picks the
+        listing's rule by model order).
+    h : float, optional
+        Control period (s); default from the ``KDEL``/``FSAMPLE`` table.
+    kdel : int, optional
+        Smith-predictor delay (periods); default from the table.
+    integrator : bool
+        Integral action in R.
+    timing_table : str
+        ``"extended"`` or ``"listing"`` (:func:`~tuken.strategies.base.control_timing`).
     """
 
     def __init__(self, gp, gd, *, cancel_zeros=False, tau=0.25, observer="search", h=None,
@@ -100,6 +121,12 @@ class OneShotDesign:
         self.ff_num, self.ff_den = num, den
 
     def summary(self) -> dict:
+        """Returns
+        -------
+        dict
+            The models, timing, discrete model, R, S, T, observer, feedforward and problems,
+            JSON-ready.
+        """
         def tf(c):
             return {"model": int(getattr(c, "model", 0)), "num": [float(v) for v in c.num],
                     "den": [float(v) for v in c.den], "delay_s": float(c.delay_s)}
@@ -120,7 +147,19 @@ class OneShotDesign:
 
 def design_from_models(gp, gd, **kw) -> OneShotDesign:
     """:class:`OneShotDesign` from two identified models (any objects with ``num``,
-    ``den`` (continuous, descending powers of s) and ``delay_s``)."""
+    ``den`` (continuous, descending powers of s) and ``delay_s``).
+
+    Parameters
+    ----------
+    gp, gd : Candidate-like
+        Throttle-torque and speed-torque models.
+    **kw
+        Keywords of :class:`OneShotDesign`.
+
+    Returns
+    -------
+    OneShotDesign
+    """
     return OneShotDesign(gp, gd, **kw)
 
 
@@ -131,6 +170,19 @@ def identify_cell(cell, *, speed_rpm=None, models=(1, 2, 3, 4, 5, 6), method="pm
     candidates (``tuken.ident.Candidate``) and the two ``StepIdentification`` results.
     Raises RuntimeError if no admissible model is found (the run reports it as a failed
     preparation).
+
+    Parameters
+    ----------
+    cell : tuken.cell.Cell
+        Runs the step tests (``step_tests``).
+    speed_rpm : float, optional
+        Base speed of the tests (default idle).
+    models : sequence of int
+        Candidate structures (Tables 6.1-6.4).
+    method : str
+        Estimator of :func:`tuken.ident.identify_step`.
+    **ident_options
+        More keywords of :func:`tuken.ident.identify_step`.
     """
     from tuken.ident import identify_step
 
@@ -224,6 +276,13 @@ class OneShot(_FixedRSTStrategy):
         self.tau, self.models, self.method, self.observer = float(tau), tuple(models), method, observer
 
     def prepare(self, cell, rng=None) -> None:
+        """Parameters
+        ----------
+        cell : tuken.cell.Cell
+            The test cell.
+        rng : numpy.random.Generator, optional
+            Unused (the preparation is deterministic given the cell).
+        """
         gp, gd, _ = identify_cell(cell, models=self.models, method=self.method, **self.ident_options)
         self.design = OneShotDesign(gp, gd, cancel_zeros=self.cancel_zeros, tau=self.tau,
                                     observer=self.observer, timing_table=self.config.timing,

@@ -83,6 +83,13 @@ class GainScheduling(Strategy):
         self.designs: list[OneShotDesign] = []
 
     def prepare(self, cell, rng=None) -> None:
+        """Parameters
+        ----------
+        cell : tuken.cell.Cell
+            The test cell.
+        rng : numpy.random.Generator, optional
+            Unused (the preparation is deterministic given the cell).
+        """
         ident = []
         for c in self.centres:
             # step_tests' speed_rpm is IDENT's base speed: the throttle test runs 100 rpm above it
@@ -125,12 +132,30 @@ class GainScheduling(Strategy):
 
     def ff_gain_at(self, speed_rpm):
         """Feedforward DC gain (counts/rpm) at a speed: linear between the band centres,
-        constant outside them (the nearest band's, without ``interpolate``)."""
+        constant outside them (the nearest band's, without ``interpolate``).
+
+        Parameters
+        ----------
+        speed_rpm : float or array_like
+
+        Returns
+        -------
+        numpy.ndarray
+        """
         return ff_gain_at(speed_rpm, self.centres, self.ff_gains, self.interpolate)
 
     def feedforward_map(self, de_rpm):
         """Steady-state feedforward ``U(de)`` (counts) for a speed-reference change ``de``
-        (rpm) from the cycle-start speed: the integral of :meth:`ff_gain_at`."""
+        (rpm) from the cycle-start speed: the integral of :meth:`ff_gain_at`.
+
+        Parameters
+        ----------
+        de_rpm : float or array_like
+
+        Returns
+        -------
+        numpy.ndarray
+        """
         return np.interp(de_rpm, self._map_de, self._map_u)
 
     def _build_map(self, speed0: float) -> None:
@@ -148,6 +173,13 @@ class GainScheduling(Strategy):
         return us[k] + (de - xs[k]) * (us[k + 1] - us[k])
 
     def begin(self, torque0: float, speed0: float) -> None:
+        """Parameters
+        ----------
+        torque0 : float
+            The averaged idle torque (``AVE``, ft-lb).
+        speed0 : float
+            Idle speed (rpm).
+        """
         self._build_map(float(speed0))
         R, S, T, b, a, fn, fd = self._params_at(speed0)
         self.law = RSTLaw(R, S, T, b, a, self._delay_at(speed0), fn, fd, offset=torque0,
@@ -155,6 +187,21 @@ class GainScheduling(Strategy):
         self._last_speed = None
 
     def control(self, sample: Measurement, r: float, de: float, u_prev: float) -> Action:
+        """Parameters
+        ----------
+        sample : tuken.cell.Measurement
+            The read of this period.
+        r : float
+            Load-torque reference (ft-lb).
+        de : float
+            Speed-reference change since the cycle start (rpm).
+        u_prev : float
+            Counts sent since the cycle start.
+
+        Returns
+        -------
+        Action
+        """
         sp = sample.speed_rpm
         if self._last_speed is None or abs(sp - self._last_speed) > 0.5:
             R, S, T, b, a, fn, fd = self._params_at(sp)
@@ -170,7 +217,21 @@ class GainScheduling(Strategy):
 def ff_gain_at(speed_rpm, centres, gains, interpolate: bool = True):
     """Scheduled feedforward DC gain (counts/rpm) at ``speed_rpm``: linear in speed between
     the band ``centres`` (rpm), the end bands' gains outside them; with ``interpolate=False``
-    the gain of the nearest band."""
+    the gain of the nearest band.
+
+    Parameters
+    ----------
+    speed_rpm : float or array_like
+    centres : array_like
+        Band centre speeds (rpm).
+    gains : array_like
+        One feedforward DC gain per band (counts/rpm).
+    interpolate : bool
+
+    Returns
+    -------
+    numpy.ndarray
+    """
     x = np.asarray(speed_rpm, float)
     centres, gains = np.asarray(centres, float), np.asarray(gains, float)
     if interpolate or len(centres) == 1:
@@ -182,7 +243,21 @@ def ff_gain_at(speed_rpm, centres, gains, interpolate: bool = True):
 def feedforward_map_table(centres, gains, speed0: float, interpolate: bool = True):
     """The scheduled feedforward map on a 1-rpm grid: ``(de, U)`` with
     ``U(de) = integral of ff_gain_at from speed0 to speed0 + de`` (counts), ``U(0) = 0``,
-    over every reachable speed (600-3000 rpm; trapezoidal rule)."""
+    over every reachable speed (600-3000 rpm; trapezoidal rule).
+
+    Parameters
+    ----------
+    centres, gains : array_like
+        As for :func:`ff_gain_at`.
+    speed0 : float
+        Cycle-start speed (rpm).
+    interpolate : bool
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        ``de`` (rpm) and ``U`` (counts).
+    """
     lo = min(0.0, 600.0 - speed0)
     hi = 3000.0 - speed0
     de = np.arange(math.floor(lo), math.ceil(hi) + 1.0)
