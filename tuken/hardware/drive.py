@@ -51,7 +51,17 @@ def _log(path, **doc) -> None:
 
 
 def read_drive_state(path) -> list[dict]:
-    """The drive's state file as a list of events (complete lines only)."""
+    """The drive's state file as a list of events (complete lines only).
+
+    Parameters
+    ----------
+    path : path
+        The state file (JSON lines); a missing file is no events.
+
+    Returns
+    -------
+    list of dict
+    """
     out = []
     try:
         with open(path, encoding="utf-8") as fh:
@@ -64,7 +74,18 @@ def read_drive_state(path) -> list[dict]:
 
 
 def serve(state_path: str) -> int:
-    """The drive process: serve the pty, relay to the host, close the rack when it is gone."""
+    """The drive process: serve the pty, relay to the host, close the rack when it is gone.
+
+    Parameters
+    ----------
+    state_path : str
+        The state file the drive appends its events to.
+
+    Returns
+    -------
+    int
+        Exit code (0).
+    """
     master, slave = os.openpty()
     tty.setraw(slave)
     port = os.ttyname(slave)
@@ -131,7 +152,16 @@ def serve(state_path: str) -> int:
 
 
 class DriveLink:
-    """Host side of the drive process: starts it and applies its commands to ``plant``."""
+    """Host side of the drive process: starts it and applies its commands to ``plant``.
+
+    Parameters
+    ----------
+    plant : tuken.plant.EngineDynoPlant
+    state_path : path
+        The drive's state file.
+    lock : threading.RLock
+        Held while applying commands to the plant.
+    """
 
     def __init__(self, plant, state_path, lock):
         self.plant = plant
@@ -184,6 +214,17 @@ def drive_test_cell(state_path, seed: int | None = 0, prefilter_rad_s: float = 1
     As :func:`~tuken.hardware.emulated_test_cell` (real serial driver over a pty), but the
     drive survives the host: kill the host with SIGKILL and the drive closes the rack and
     records it in ``state_path`` (:func:`read_drive_state`).
+
+    Parameters
+    ----------
+    state_path : path
+        The drive's state file.
+    seed, prefilter_rad_s, timeout, journal, speedup, **kw
+        As for :func:`~tuken.hardware.emulated_test_cell`.
+
+    Returns
+    -------
+    TestCell
     """
     from tuken.plant.engine import EngineDynoPlant
 
@@ -196,6 +237,16 @@ def drive_test_cell(state_path, seed: int | None = 0, prefilter_rad_s: float = 1
 
 
 def main(argv=None) -> int:
+    """Parameters
+    ----------
+    argv : list of str, optional
+        ``--state FILE``.
+
+    Returns
+    -------
+    int
+        Exit code.
+    """
     p = argparse.ArgumentParser(prog="python -m tuken.hardware.drive", description=__doc__.split("\n\n")[0])
     p.add_argument("--state", required=True, help="state file (JSON lines) the drive appends its events to")
     a = p.parse_args(argv)

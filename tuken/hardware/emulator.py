@@ -47,7 +47,16 @@ __all__ = ["Faults", "ActuatorEmulator", "apply_command"]
 
 
 def apply_command(plant, kind: str, value: int) -> None:
-    """Execute one parsed command (``parse_command``) on the simulated plant's actuator."""
+    """Execute one parsed command (``parse_command``) on the simulated plant's actuator.
+
+    Parameters
+    ----------
+    plant : tuken.plant.EngineDynoPlant
+    kind : str
+        ``"move"``, ``"stop"`` or ``"slew"``.
+    value : int
+        Steps, 0, or the slew direction.
+    """
     if kind == "move":
         plant.command_steps(value)
     elif kind == "stop":
@@ -72,6 +81,24 @@ class ActuatorEmulator:
 
     ``lock``: the lock the simulation clock holds while stepping the plant (commands
     are applied under it).  Use as a context manager or call :meth:`close`.
+
+    Parameters
+    ----------
+    plant : tuken.plant.EngineDynoPlant
+    faults : Faults, optional
+        Serial faults to inject (lost small commands, latency, silence, garbling, a stuck or
+        hung actuator).
+    lock : threading.Lock, optional
+    seed : int
+        Seed of the fault draws.
+    watchdog_s : float or None
+        The drive's watchdog: the rack is closed when its command loop stops for this long
+        (s); None switches it off.
+
+    Raises
+    ------
+    ValueError
+        For a watchdog that is not positive.
     """
 
     def __init__(self, plant, faults: Faults | None = None, lock=None, seed: int = 0,

@@ -266,6 +266,25 @@ class StepMotorActuator:
     Section 3.1 describes a linearised third-order step-motor model; at 15 in/s and
     800 steps per inch its settling is a few milliseconds, far below the 20 ms base
     period, so the motor is modelled by its latency, speed and travel limits only.
+
+    Parameters
+    ----------
+    dt : float
+        Base period (s; the plant's 0.02).
+    latency_s : float
+        Command latency (s).
+    steps_per_volt, v_zero : float
+        Position-sensor calibration.
+    max_speed_steps_s, slew_speed_steps_s : float
+        Carriage speed for moves and for slews (steps/s).
+    limit_low_v, limit_high_v : float
+        Limit switches (V).
+    steps : float
+        Initial position (steps).
+    lose_small : float
+        Probability of losing a command of 5 steps or less.
+    rng : numpy.random.Generator, optional
+        For the losses.
     """
 
     def __init__(self, dt: float, latency_s: float = 0.05, steps_per_volt: float = STEPS_PER_VOLT,
@@ -302,7 +321,19 @@ class StepMotorActuator:
         return self.v_zero - self.steps / self.steps_per_volt
 
     def command(self, n: int, t: float) -> bool:
-        """Relative move of ``n`` steps received at time ``t``; returns False if lost."""
+        """Relative move of ``n`` steps received at time ``t``; returns False if lost.
+
+        Parameters
+        ----------
+        n : int
+            Steps; positive opens.
+        t : float
+            Plant time (s).
+
+        Returns
+        -------
+        bool
+        """
         self.received += 1
         if self.lose_small > 0.0 and abs(n) <= 5 and n != 0:
             if self.lose_small >= 1.0 or self.rng.random() < self.lose_small:
@@ -312,17 +343,37 @@ class StepMotorActuator:
         return True
 
     def slew(self, direction: int, t: float) -> None:
-        """Start a slew move (``M+5`` opens, ``M-5`` closes) after the latency."""
+        """Start a slew move (``M+5`` opens, ``M-5`` closes) after the latency.
+
+        Parameters
+        ----------
+        direction : int
+            +1 opens, -1 closes.
+        t : float
+            Plant time (s).
+        """
         self.received += 1
         self.queue.append((t + self.latency_s, 1, 1 if direction > 0 else -1))
 
     def stop(self, t: float) -> None:
-        """``@``: stop any motion (after the latency)."""
+        """``@``: stop any motion (after the latency).
+
+        Parameters
+        ----------
+        t : float
+            Plant time (s).
+        """
         self.received += 1
         self.queue.append((t + self.latency_s, 2, 0))
 
     def update(self, t: float) -> None:
-        """Advance one base period ending at time ``t + dt`` (commands due by ``t`` apply)."""
+        """Advance one base period ending at time ``t + dt`` (commands due by ``t`` apply).
+
+        Parameters
+        ----------
+        t : float
+            Plant time (s).
+        """
         q = self.queue
         if q:
             keep = []
@@ -389,6 +440,15 @@ class Governor:
     The speed-dependent linear part is discretised exactly on a speed grid (every
     ``grid_rpm``) at construction; ``update`` looks up the nearest grid point.
     The valve stops at ``0`` and ``x_max``.
+
+    Parameters
+    ----------
+    dt : float
+        Base period (s; the plant's 0.02).
+    m_kg, r0_m, lam, gear, me_kg, beta_ns_m, k_n_m, kl_n_in, area_m2, kt_pa_s, f0_n, km_mm3_m, x_max_m : float
+        The constants of Eqs 3.1-3.4 (units in the names; see :class:`~tuken.plant.PlantParameters`).
+    grid_rpm, max_rpm : float
+        The speed grid of the exact discretisation (rpm).
     """
 
     def __init__(self, dt: float, *, m_kg: float, r0_m: float, lam: float, gear: float, me_kg: float,
@@ -413,26 +473,79 @@ class Governor:
         self.v = 0.0
 
     def force(self, rpm: float, x_a_in: float) -> float:
-        """Right-hand side of Eq 3.1 without the ``lam x`` term (N)."""
+        """Right-hand side of Eq 3.1 without the ``lam x`` term (N).
+
+        Parameters
+        ----------
+        rpm : float
+            Engine speed.
+        x_a_in : float
+            Speed-lever position (in).
+
+        Returns
+        -------
+        float
+        """
         wg = self.gear * rpm * RPM_TO_RAD_S
         return self.m * self.r0 * wg * wg - self.kl * x_a_in - self.area * self.kt * wg + self.f0
 
     def k_eff(self, rpm: float) -> float:
-        """Effective stiffness ``K - m lam w_g^2`` (N/m) at an engine speed (rpm)."""
+        """Effective stiffness ``K - m lam w_g^2`` (N/m) at an engine speed (rpm).
+
+        Parameters
+        ----------
+        rpm : float
+
+        Returns
+        -------
+        float
+        """
         wg = self.gear * rpm * RPM_TO_RAD_S
         return self.k - self.m * self.lam * wg * wg
 
     def static_x(self, rpm: float, x_a_in: float) -> float:
-        """Steady valve position (m), clipped to the stops."""
+        """Steady valve position (m), clipped to the stops.
+
+        Parameters
+        ----------
+        rpm : float
+        x_a_in : float
+            Speed-lever position (in).
+
+        Returns
+        -------
+        float
+        """
         x = self.force(rpm, x_a_in) / self.k_eff(rpm)
         return 0.0 if x < 0.0 else (self.x_max if x > self.x_max else x)
 
     def fuel(self, x: float) -> float:
-        """Eq 3.4 (read as travel toward shut-off): fuel per injection (mm^3/stroke)."""
+        """Eq 3.4 (read as travel toward shut-off): fuel per injection (mm^3/stroke).
+
+        Parameters
+        ----------
+        x : float
+            Valve position (m).
+
+        Returns
+        -------
+        float
+        """
         return self.km * (self.x_max - x)
 
     def update(self, rpm: float, x_a_in: float) -> float:
-        """One base period with speed and lever held; returns the valve position (m)."""
+        """One base period with speed and lever held; returns the valve position (m).
+
+        Parameters
+        ----------
+        rpm : float
+        x_a_in : float
+            Speed-lever position (in).
+
+        Returns
+        -------
+        float
+        """
         i = int(rpm / self.grid_rpm + 0.5)
         if i < 0:
             i = 0
@@ -459,6 +572,19 @@ class FiringDelay:
     The delay is ``scale * T_f(w) + extra_s``; with ``scale = 1`` and ``extra_s = 0`` this
     is Eq 3.5 exactly.  ``extra_s`` is the injection-system lag (pump-to-nozzle fuel line
     and the angle between metering and injection).
+
+    Parameters
+    ----------
+    dt : float
+        Base period (s; the plant's 0.02).
+    extra_s : float
+        Injection-system lag added to Eq 3.5 (s).
+    scale : float
+        Multiple of Eq 3.5.
+    max_delay_s : float
+        Length of the delay line (s).
+    initial : float
+        Initial content.
     """
 
     def __init__(self, dt: float, extra_s: float = 0.0, scale: float = 1.0, max_delay_s: float = 1.0,
@@ -471,13 +597,42 @@ class FiringDelay:
         self.i = 0
 
     def delay_s(self, rpm: float) -> float:
+        """The delay at a speed: ``scale * firing_delay_s(rpm) + extra_s``.
+
+        Parameters
+        ----------
+        rpm : float
+
+        Returns
+        -------
+        float
+            Seconds.
+        """
         return self.scale * firing_delay_s(rpm) + self.extra_s
 
     def reset(self, value: float) -> None:
+        """Fill the delay line with one value (a steady state).
+
+        Parameters
+        ----------
+        value : float
+        """
         self.buf = [float(value)] * self.n
 
     def update(self, q: float, rpm: float) -> float:
-        """Push the newest value, return the value ``delay_s(rpm)`` ago."""
+        """Push the newest value, return the value ``delay_s(rpm)`` ago.
+
+        Parameters
+        ----------
+        q : float
+            Fuel per stroke now (mm^3).
+        rpm : float
+            Engine speed (sets the delay).
+
+        Returns
+        -------
+        float
+        """
         n = self.n
         self.i = (self.i + 1) % n
         buf = self.buf
@@ -500,6 +655,18 @@ class Combustion:
     ``turbo_tau_s`` (the engine is "very lightly turbocharged", Section 6.6); without the
     turbocharger that fraction is absent and the full-load fuel is lower by
     ``na_full_load_factor``.
+
+    Parameters
+    ----------
+    dt : float
+        Base period (s; the plant's 0.02).
+    ke : float
+        ``K_e`` of Eq 3.6 (ft-lb per mm^3/stroke).
+    turbo_fraction : float
+        Share of the torque behind the boost lag.
+    turbo_tau_s : float
+        Boost lag (s).
+    turbocharged : bool
     """
 
     def __init__(self, dt: float, ke: float, turbo_fraction: float, turbo_tau_s: float, turbocharged: bool = True):
@@ -510,9 +677,26 @@ class Combustion:
         self.z = 0.0
 
     def reset(self, q: float) -> None:
+        """Steady state at a fuel per stroke.
+
+        Parameters
+        ----------
+        q : float
+            mm^3 per stroke.
+        """
         self.z = float(q)
 
     def update(self, q: float) -> float:
+        """Parameters
+        ----------
+        q : float
+            Delayed fuel per stroke (mm^3).
+
+        Returns
+        -------
+        float
+            Indicated torque (ft-lb).
+        """
         z = self.z
         te = self.ke * ((1.0 - self.eps) * q + self.eps * z)
         self.z = self.a * z + (1.0 - self.a) * q
@@ -536,6 +720,17 @@ class InertiaDyno:
     ``J' = J * 2pi/60`` converts slug-ft^2 to ft-lb per rpm/s.  The load torque is
     limited to the dynamometer's absorbing/motoring capability (torque and power, Table
     3.1); while limited, the integral is frozen (anti-windup).
+
+    Parameters
+    ----------
+    dt : float
+        Base period (s; the plant's 0.02).
+    inertia_slugft2, b_ftlb_rpm, tf0_ftlb : float
+        Inertia and friction (Eqs 3.7-3.8).
+    kp_ftlb_rpm, ki_ftlb_rpms, tau_c_s, tau_r_s : float
+        The dynamometer controller (Eq 3.9).
+    absorb_hp, motor_hp, max_torque_ftlb : float
+        The dynamometer's limits (Table 3.1).
     """
 
     def __init__(self, dt: float, *, inertia_slugft2: float, b_ftlb_rpm: float, tf0_ftlb: float, kp_ftlb_rpm: float,
@@ -562,21 +757,57 @@ class InertiaDyno:
         self.wr = 0.0
 
     def friction(self, rpm: float) -> float:
-        """Friction torque ``T_F = T_F0 + B w`` (ft-lb) for w > 0 (Eq 3.7)."""
+        """Friction torque ``T_F = T_F0 + B w`` (ft-lb) for w > 0 (Eq 3.7).
+
+        Parameters
+        ----------
+        rpm : float
+
+        Returns
+        -------
+        float
+        """
         return self.tf0 + self.B * rpm
 
     def limits(self, rpm: float) -> tuple[float, float]:
-        """(most negative, most positive) load torque the dynamometer can produce (ft-lb)."""
+        """(most negative, most positive) load torque the dynamometer can produce (ft-lb).
+
+        Parameters
+        ----------
+        rpm : float
+
+        Returns
+        -------
+        (float, float)
+        """
         w = max(abs(rpm), 300.0)
         lo = -min(self.max_torque, 5252.0 * self.motor_hp / w)
         hi = min(self.max_torque, 5252.0 * self.absorb_hp / w)
         return lo, hi
 
     def set_state(self, w: float, wr: float, tl: float) -> None:
+        """Set the state: speed, reference speed and load torque (the controller's integral follows).
+
+        Parameters
+        ----------
+        w, wr : float
+            Speed and delayed reference speed (rpm).
+        tl : float
+            Load torque (ft-lb).
+        """
         self.w, self.wr, self.tl = float(w), float(wr), float(tl)
         self.I = float(tl) - self.kp * (w - wr)
 
     def update(self, te: float, wset: float) -> None:
+        """One base period (Eqs 3.7-3.9, exact ZOH), the load torque held within :meth:`limits`.
+
+        Parameters
+        ----------
+        te : float
+            Engine torque (ft-lb).
+        wset : float
+            Speed reference (rpm).
+        """
         a, b = self.Ad, self.Bd
         w, I, tl, wr = self.w, self.I, self.tl, self.wr
         # constant friction part acts only while turning (no static motoring at rest)
@@ -606,6 +837,20 @@ class Prefilter:
     process whose samples are generated exactly (stationary std
     ``noise_density * sqrt(w_b/4)``), so wider filters pass more noise and aliasing is
     represented correctly.  The signal part is advanced by exact ZOH.
+
+    Parameters
+    ----------
+    dt : float
+        Base period (s; the plant's 0.02).
+    bandwidth_rad_s : float
+        ``w_b`` (rad/s), > 0.
+    noise_density : float
+        One-sided density of the sensor noise (ft-lb/sqrt(Hz)).
+
+    Raises
+    ------
+    ValueError
+        For a bandwidth that is not positive.
     """
 
     BANDWIDTHS = (1.45, 6.5, 200.0, 2000.0)
@@ -621,10 +866,30 @@ class Prefilter:
         self.n = 0.0
 
     def reset(self, value: float) -> None:
+        """Steady state at a torque.
+
+        Parameters
+        ----------
+        value : float
+            ft-lb.
+        """
         self.y = float(value)
 
     def update(self, x: float, white: float) -> float:
-        """Advance one period with input ``x`` and one standard normal ``white``."""
+        """Advance one period with input ``x`` and one standard normal ``white``.
+
+        Parameters
+        ----------
+        x : float
+            Load torque (ft-lb).
+        white : float
+            One standard normal sample (the measurement noise).
+
+        Returns
+        -------
+        float
+            The prefiltered measurement (ft-lb).
+        """
         self.y = self.a * self.y + (1.0 - self.a) * x
         self.n = self.a * self.n + self.gn * white
         return self.y + self.n

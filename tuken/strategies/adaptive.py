@@ -128,6 +128,11 @@ def control2i(b1: float, b2: float, ad1: float, ad2: float, a: float):
     ------
     ArithmeticError
         For a singular Diophantine system or ``B(1) = 0``.
+
+    Returns
+    -------
+    (list, list, list)
+        ``R``, ``S``, ``T``.
     """
     c1, c2, c3 = ad1 - 1.0, ad2 - ad1, -ad2
     d1, d2, d3, d4 = -4 * a, 6 * a * a, -4 * a ** 3, a ** 4

@@ -284,6 +284,23 @@ class RSTLaw:
     a small plain-float adapter with a ``set_coefficients`` that keeps the signal
     histories (bumpless coefficient changes for gain scheduling and the adaptive
     regulator: the next output continues from the stored past inputs and outputs).
+
+    Parameters
+    ----------
+    R, S, T : sequence of float
+        The controller polynomials.
+    b, a : sequence of float
+        The Smith model (delay-free throttle-torque model at the control period).
+    delay : int
+        Smith-predictor delay (control periods).
+    ff_num, ff_den : sequence of float
+        The feedforward compensator.
+    offset : float
+        Idle torque ``AVE`` added to the model output (ft-lb).
+    antiwindup : bool
+        Back-calculate the feedback part from the applied output (Section 5.6).
+    incremental : bool
+        Smith model and feedforward in velocity form (see the attribute's comment).
     """
 
     def __init__(self, R, S, T, b, a, delay: int, ff_num=(0.0,), ff_den=(1.0,),
@@ -612,6 +629,10 @@ class Strategy:
             Counts sent since the cycle start.
         de : float
             Speed-reference change since the cycle start (rpm).
+
+        Returns
+        -------
+        None
         """
         return None
 
