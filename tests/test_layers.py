@@ -19,8 +19,8 @@ ROOT = Path(__file__).resolve().parent.parent / "tuken"
 LAYERS = (
     ("",),                                          # tuken/__init__.py: the version
     ("text",),                                      # the number formatter, the provenance splitter
-    ("cell", "poly", "reference", "data", "pool"),  # the cell interface and safety stops; polynomials;
-                                                    # printed reference data; executors
+    ("cell", "poly", "reference", "data", "pool", "statistics"),  # the cell interface and safety stops;
+                                                    # polynomials; printed data; executors; Eqs 5.2-5.4, 6.21-6.22
     ("schedule",),                                  # the EPA schedule file
     ("cycle",),                                     # the reference cycle, the engine
     ("epa",),                                       # its validation statistics (Table 5.1, Eqs 6.21-6.22)
