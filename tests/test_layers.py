@@ -23,7 +23,7 @@ LAYERS = (
                                                     # polynomials; printed data; executors; Eqs 5.2-5.4, 6.21-6.22
     ("schedule",),                                  # the EPA schedule file
     ("cycle",),                                     # the reference cycle, the engine
-    ("epa",),                                       # its validation statistics (Table 5.1, Eqs 6.21-6.22)
+    ("epa",),                                       # its validation (Table 5.1, 40 CFR 1065)
     ("plant",),                                     # the simulated engine and dynamometer
     ("hardware",),                                  # the TestCell, its drivers, the safety layer
     ("ident",),                                     # identification (Chapter 4); calibrating the cell by it
