@@ -15,12 +15,18 @@ from __future__ import annotations
 import html
 import math
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
-from scipy import stats
 
 from .cycle import FTLB_RPM_PER_BHP, JOHN_DEERE_4276T, EngineSpec, positive_work_bhp_hr
+from .statistics import (  # noqa: F401  (re-exported)
+    RegressionResult,
+    TTestResult,
+    pooled_t_test,
+    pooled_t_test_samples,
+    regression,
+    slope_contributions,
+)
 
 __all__ = [
     "RegressionResult",
@@ -34,78 +40,6 @@ __all__ = [
     "pooled_t_test_samples",
     "slope_contributions",
 ]
-
-
-# --------------------------------------------------------------------------------------
-# regression
-# --------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class RegressionResult:
-    """Least-squares line y = m x + b of feedback y on reference x (Eq 5.2).
-
-    ``se`` is the standard error of estimate (Eq 5.4 with the divisor given by ``se_dof``),
-    ``r2`` the coefficient of determination.
-    """
-
-    m: float
-    b: float
-    se: float
-    r2: float
-    n: int
-    se_dof: str = "n-1"
-
-    def as_dict(self) -> dict:
-        return {"m": self.m, "b": self.b, "se": self.se, "r2": self.r2, "n": self.n, "se_dof": self.se_dof}
-
-
-def regression(x, y, *, se_dof: str = "n-1") -> RegressionResult:
-    """Regression line of feedback ``y`` on reference ``x`` with SE and r² (Eqs 5.2-5.4).
-
-    SE = sqrt(Σ (y_i - (m x_i + b))² / (n - 1)) as Eq 5.4 prints it; ``se_dof="n-2"`` gives the
-    usual unbiased standard error of estimate used by 40 CFR 1065.602(j).
-
-    r² is the coefficient of determination
-    r² = [Σ (x-x̄)(y-ȳ)]² / (Σ (x-x̄)² · Σ (y-ȳ)²).
-    Eq 5.3 as printed puts the product of squares *inside one sum*, Σ (x-x̄)²(y-ȳ)², which is not
-    the coefficient of determination (it is not even dimensionless-bounded by 1); that is a misprint,
-    and this function implements the correct form.
-
-    A constant feedback (Σ (y-ȳ)² = 0) has no correlation with the reference: r² = 0 (it
-    fails the r² limit; it was 1, a pass, before).
-
-    Raises ValueError for fewer than 3 points, unequal lengths, input that is not
-    one-dimensional, NaN or infinite values, or a constant reference.
-    """
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if x.ndim != 1 or y.ndim != 1:
-        raise ValueError(f"regression needs one-dimensional x and y, got shapes {x.shape} and {y.shape}")
-    if x.shape != y.shape:
-        raise ValueError(f"x and y differ in length ({x.size} vs {y.size})")
-    n = x.size
-    if n < 3:
-        raise ValueError("regression needs at least 3 points")
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-        raise ValueError("regression input contains NaN or infinite values")
-    dx = x - x.mean()
-    dy = y - y.mean()
-    sxx = float(dx @ dx)
-    syy = float(dy @ dy)
-    if sxx == 0.0:
-        raise ValueError("the reference x is constant: no regression line exists")
-    sxy = float(dx @ dy)
-    m = sxy / sxx
-    b = float(y.mean() - m * x.mean())
-    resid = y - (m * x + b)
-    if se_dof == "n-1":
-        dof = n - 1
-    elif se_dof == "n-2":
-        dof = n - 2
-    else:
-        raise ValueError("se_dof must be 'n-1' (Eq 5.4) or 'n-2'")
-    se = math.sqrt(float(resid @ resid) / dof)
-    r2 = (sxy * sxy) / (sxx * syy) if syy > 0 else 0.0
-    return RegressionResult(m=m, b=b, se=se, r2=r2, n=n, se_dof=se_dof)
 
 
 # --------------------------------------------------------------------------------------
@@ -195,6 +129,12 @@ class ValidationItem:
         return f"{self.quantity} {_STAT_NAMES.get(self.statistic, self.statistic)}"
 
     def limit_text(self) -> str:
+        """The item's limits as text (``"±0.03"``, ``"0.97 to 1.03"``, ``"≤ 100 rpm"``).
+
+        Returns
+        -------
+        str
+        """
         u = f" {self.unit}" if self.unit else ""
         if self.low is not None and self.high is not None:
             if self.low == -self.high:
@@ -207,6 +147,11 @@ class ValidationItem:
         return "–"
 
     def as_dict(self) -> dict:
+        """Returns
+        -------
+        dict
+            ``quantity``, ``statistic``, ``value``, ``low``, ``high``, ``unit``, ``passed``, ``basis``.
+        """
         return {"quantity": self.quantity, "statistic": self.statistic, "value": self.value,
                 "low": self.low, "high": self.high, "unit": self.unit, "passed": self.passed,
                 "basis": self.basis}
@@ -259,12 +204,37 @@ class ValidationReport:
         return self.work_bhp_hr / self.reference_work_bhp_hr - 1.0
 
     def item(self, quantity: str, statistic: str) -> ValidationItem:
+        """One item of the report.
+
+        Parameters
+        ----------
+        quantity : str
+            ``"speed"``, ``"torque"`` or ``"power"`` (or ``"work"``).
+        statistic : str
+            ``"se"``, ``"m"``, ``"r2"`` or ``"b"``.
+
+        Returns
+        -------
+        ValidationItem
+
+        Raises
+        ------
+        KeyError
+            If the report has no such item.
+        """
         for i in self.items:
             if i.quantity == quantity and i.statistic == statistic:
                 return i
         raise KeyError((quantity, statistic))
 
     def as_dict(self) -> dict:
+        """The report, JSON-ready.
+
+        Returns
+        -------
+        dict
+            Rules, verdict, items, regressions, work, time shift, omitted points and notes.
+        """
         return {
             "rules": self.rules,
             "verdict": self.verdict,
@@ -280,6 +250,12 @@ class ValidationReport:
         }
 
     def to_text(self) -> str:
+        """The report as a text table: value, limit and result per item, the work check, the verdict.
+
+        Returns
+        -------
+        str
+        """
         lines = [f"EPA transient-cycle validation ({self.rules})"]
         if self.time_shift_s:
             lines.append(f"feedback shifted by {self.time_shift_s:+.2f} s")
@@ -410,6 +386,16 @@ def validate(reference, measured, rules: str = "1991-hot", *, engine: EngineSpec
     (1065.602(j)) and the omissions above.  Brake power is T*N/5252 for both reference and
     feedback.  Work is the positive work of each trace (bhp-hr); the 1991 rules require the
     actual work within +5 % / -15 % of the reference work; under 1065 it is reported only.
+
+    Returns
+    -------
+    ValidationReport
+
+    Raises
+    ------
+    ValueError
+        For an unknown rule set, unequal lengths, a measured time axis that does not match the
+        reference, a reversed or non-finite reference.
     """
     if rules not in RULE_SETS:
         raise ValueError(f"unknown rule set {rules!r}; choose one of {RULE_SETS}")
@@ -490,84 +476,3 @@ def validate(reference, measured, rules: str = "1991-hot", *, engine: EngineSpec
         items.append(ValidationItem("work", "deviation", dev, -0.15, 0.05, "", _check(dev, -0.15, 0.05),
                                     "Section 5.1: +5 % / -15 % of reference work"))
     return ValidationReport(rules, tuple(items), regs, work, work_ref, shift, omitted, tuple(notes))
-
-
-def slope_contributions(x, y) -> np.ndarray:
-    """Each record's share of the regression slope's distance from 1 (Eq 5.2).
-
-    With ``Sxx = sum (x_i - x_mean)^2`` the least-squares slope of ``y`` on ``x`` is
-    ``m = sum (x_i - x_mean) y_i / Sxx`` and ``1 = sum (x_i - x_mean) x_i / Sxx``, so
-
-        m - 1 = sum_i c_i,    c_i = (x_i - x_mean) (y_i - x_i) / Sxx
-
-    exactly.  A record lowers the slope when its feedback falls short of a reference above
-    the mean, or overshoots one below it.  Summing ``c`` over groups of records (motoring,
-    speed ramps, high speed ...) shows where a slope below 1 comes from.  Raises
-    ValueError like :func:`regression`.
-    """
-    x = np.asarray(x, dtype=float).ravel()
-    y = np.asarray(y, dtype=float).ravel()
-    if x.shape != y.shape:
-        raise ValueError(f"x and y differ in length ({x.size} vs {y.size})")
-    if x.size < 3:
-        raise ValueError("regression needs at least 3 points")
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-        raise ValueError("x and y must be finite")
-    xc = x - x.mean()
-    sxx = float(xc @ xc)
-    if sxx == 0:
-        raise ValueError("the reference is constant: no regression line")
-    return xc * (y - x) / sxx
-
-
-# --------------------------------------------------------------------------------------
-# Student's t-test (Eqs 6.21-6.22)
-# --------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class TTestResult:
-    """Pooled two-sample t statistic (Eqs 6.21-6.22) with its two-sided p-value."""
-
-    t: float
-    sigma_d: float
-    dof: int
-    p_value: float
-
-    def significant(self, alpha: float = 0.10) -> bool:
-        """Section 6.4 compares at the ten per cent level (two-sided)."""
-        return self.p_value < alpha
-
-    def critical_t(self, alpha: float = 0.10) -> float:
-        return float(stats.t.ppf(1 - alpha / 2, self.dof))
-
-
-def pooled_t_test(mean1: float, sd1: float, n1: int, mean2: float, sd2: float, n2: int) -> TTestResult:
-    """t = |x̄1 - x̄2| / σ_d with the pooled σ_d of Eq 6.22.
-
-    σ_d = sqrt( (σ1²(n1-1) + σ2²(n2-1)) / (n1+n2-2) · (n1+n2)/(n1 n2) ),  dof = n1+n2-2.
-    ``sd1``/``sd2`` are sample standard deviations (divisor n-1).
-    """
-    for name, v in (("mean1", mean1), ("sd1", sd1), ("mean2", mean2), ("sd2", sd2)):
-        if not math.isfinite(v):
-            raise ValueError(f"pooled_t_test: {name} is {v!r}; means and standard deviations must be finite")
-    if n1 < 2 or n2 < 2:
-        raise ValueError("each group needs at least two samples")
-    if sd1 < 0 or sd2 < 0:
-        raise ValueError("standard deviations must not be negative")
-    dof = n1 + n2 - 2
-    pooled = (sd1 ** 2 * (n1 - 1) + sd2 ** 2 * (n2 - 1)) / dof
-    sigma_d = math.sqrt(pooled * (n1 + n2) / (n1 * n2))
-    diff = abs(mean1 - mean2)
-    if sigma_d == 0:
-        t = 0.0 if diff == 0 else math.inf
-    else:
-        t = diff / sigma_d
-    p = float(2 * stats.t.sf(t, dof)) if math.isfinite(t) else 0.0
-    return TTestResult(t=t, sigma_d=sigma_d, dof=dof, p_value=p)
-
-
-def pooled_t_test_samples(a: Sequence[float], b: Sequence[float]) -> TTestResult:
-    """Eqs 6.21-6.22 from raw samples (sample standard deviations, ddof=1)."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    return pooled_t_test(float(a.mean()), float(a.std(ddof=1)), a.size,
-                         float(b.mean()), float(b.std(ddof=1)), b.size)

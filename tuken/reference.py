@@ -51,7 +51,12 @@ from functools import lru_cache
 from importlib import resources
 from typing import Any
 
+from .text import format_value, provenance_html, split_line_refs, split_provenance
+
 __all__ = [
+    "format_value",
+    "split_provenance",
+    "split_line_refs",
     "PrintedNumber",
     "Column",
     "PrintedTable",
@@ -259,54 +264,16 @@ class PrintedTable:
         )
 
 
-#: a citation of the transcription's line numbers: "(text line 1160)", "ONESHOT line 1849",
-#: "(l. 4890-4914)", "lines 97-124": for maintainers, not for the book's reader
-_LINE_REF = re.compile(r"\s*\((?:[A-Za-z ]+ )?(?:lines?|l\.) ?\d{2,}(?:\s*[-–,]\s*\d{2,})*\)"
-                       r"|,?\s*\b(?:[A-Z][A-Za-z]* )?(?:text |transcription )?(?:lines?|l\.) ?\d{2,}"
-                       r"(?:\s*[-–,]\s*\d{2,})*")
-
-
-def split_line_refs(text: str) -> tuple[str, list[str]]:
-    """``text`` without its citations of transcription line numbers, and those citations.
-
-    The book shows the argument; where in the transcription a value was read goes into a
-    Provenance dropdown (or the JSON file) instead.
-    """
-    refs: list[str] = []
-
-    def keep(m):
-        refs.append(m.group(0).strip(" ,()"))
-        return ""
-    clean = _LINE_REF.sub(keep, text)
-    clean = re.sub(r"\(\s*\)", "", clean)
-    return re.sub(r"\s+([.,;:)])", r"\1", clean).strip(), refs
-
-
-def provenance_html(refs) -> str:
-    """A closed Provenance dropdown listing where in the transcription things were read ('' if none)."""
-    refs = list(dict.fromkeys(r for r in refs if r))
-    if not refs:
-        return ""
-    return ('<details class="tk-prov"><summary>Provenance</summary><p>Transcription references: '
-            + html.escape("; ".join(refs)) + "</p></details>")
-
-
 def _inline_math(text: str) -> str:
     """``$...$`` spans of a printed title or cell as ``\\(...\\)`` (the delimiters MathJax 3 uses here)."""
     return re.sub(r"\$([^$]+)\$", r"\\(\1\\)", text)
-
-
-def _fmt_complex(z: complex) -> str:
-    if z.imag == 0:
-        return f"{z.real:g}"
-    return f"{z.real:g}{'+' if z.imag > 0 else '-'}{abs(z.imag):g}j"
 
 
 def _fmt(value: Any, column: Column) -> str:
     if value is None:
         return "\u2014"
     if column.type == "complex[]":
-        return ", ".join(_fmt_complex(z) for z in value) if value else "\u2014"
+        return ", ".join(format_value(complex(z), 6) for z in value) if value else "\u2014"
     if column.type == "number[]":
         return "[" + ", ".join(str(v) for v in value) + "]"
     if column.type == "term[]":

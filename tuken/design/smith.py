@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from tuken.design._discrete import plant_polynomials
 from tuken.poly import as_poly
 
 __all__ = ["SmithPredictor"]
@@ -58,7 +59,7 @@ class SmithPredictor:
         self.reset()
 
     @classmethod
-    def from_tf(cls, plant, h: float | None = None, offset: float = 0.0) -> "SmithPredictor":
+    def from_tf(cls, plant, h: float | None = None, offset: float = 0.0) -> SmithPredictor:
         """Predictor for a python-control plant: discrete, or continuous sampled by the ZOH at
         ``h`` with its ``delay_s`` attribute split into whole samples (the delay line) and a
         fraction (kept in the model), see :func:`tuken.design.plant_polynomials`.
@@ -72,7 +73,6 @@ class SmithPredictor:
         >>> sp.delay, len(sp.a) - 1
         (14, 2)
         """
-        from tuken.design.placement import plant_polynomials
         b, a, _, d = plant_polynomials(plant, h)
         return cls(b, a, d, offset)
 

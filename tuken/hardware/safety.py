@@ -6,7 +6,8 @@ journal.  Subclasses name the cause: :class:`LimitSwitchTrip` (the listings' lim
 test: actuator position outside about 1.2-4.6 V), :class:`MeasurementTrip` (NaN or
 implausible reading), :class:`ActuatorTrip` (serial timeout, garbled reply, stuck
 actuator, lost commands), :class:`WatchdogTrip` (missed control deadlines or a hung
-loop), :class:`ControlLoopAbort` (an exception inside the control loop).
+loop), :class:`ControlLoopAbort` (an exception inside the control loop).  The exception
+classes live in :mod:`tuken.cell`, the bottom of the package, and are re-exported here.
 """
 from __future__ import annotations
 
@@ -17,62 +18,41 @@ import threading
 import time
 from dataclasses import dataclass
 
+from tuken.cell import (
+    ActuatorTrip,
+    ControlLoopAbort,
+    EngineDoesNotFire,
+    LimitSwitchTrip,
+    MeasurementTrip,
+    RunInterrupted,
+    SafetyStop,
+    WatchdogTrip,
+)
+
 __all__ = ["SafetyStop", "LimitSwitchTrip", "MeasurementTrip", "ActuatorTrip", "WatchdogTrip", "ControlLoopAbort",
            "EngineDoesNotFire", "SafetyLimits", "check_measurement", "HangWatchdog", "RunInterrupted",
            "stop_on_signals"]
 
 
-class SafetyStop(RuntimeError):
-    """The cell was brought to the safe state; ``reason`` says why."""
-
-    def __init__(self, reason: str):
-        super().__init__(reason)
-        self.reason = reason
-
-
-class LimitSwitchTrip(SafetyStop):
-    """Actuator position outside the limit-switch band (ONESHOT label 11)."""
-
-
-class MeasurementTrip(SafetyStop):
-    """A NaN or implausible measurement."""
-
-
-class ActuatorTrip(SafetyStop):
-    """The actuator did not do what it was told (timeout, garbled reply, stuck, lost commands)."""
-
-
-class WatchdogTrip(SafetyStop):
-    """The control loop missed its deadlines or stopped calling the cell."""
-
-
-class ControlLoopAbort(SafetyStop):
-    """An exception inside the control loop (the ``with`` block) stopped the run."""
-
-
-class RunInterrupted(Exception):
-    """SIGINT or SIGTERM arrived during a run (raised by :func:`stop_on_signals`).
-
-    Not a :class:`SafetyStop`: when it is raised the cell is *not* yet safe; whoever
-    catches it (``with cell:``, :func:`tuken.run.run_cycle`) runs the safe stop.
-    ``signal_name``: ``"SIGINT"`` or ``"SIGTERM"``.
-    """
-
-    def __init__(self, signal_name: str):
-        super().__init__(f"{signal_name} received: run stopped by the operator or the system")
-        self.signal_name = signal_name
-
-
 @contextlib.contextmanager
 def stop_on_signals(signals=("SIGINT", "SIGTERM")):
-    """Turn SIGINT/SIGTERM into :class:`RunInterrupted` for the duration of a run.
+    """Turn SIGINT/SIGTERM into :class:`~tuken.cell.RunInterrupted` for the duration of a run.
 
     Installed only in the main thread of a process that is not a multiprocessing worker
     (Python cannot elsewhere; a worker is ended by its parent with SIGTERM); the previous
-    handlers are restored on exit.  A second signal while the first is being handled (during the safe
-    stop) is recorded, not raised, so it cannot interrupt the stop sequence:
-    ``state["pending"]`` lists the signals that arrived, ``state["stopping"]`` is set by
-    the caller once it has begun the safe stop.
+    handlers are restored on exit.  A second signal while the first is being handled (during
+    the safe stop) is recorded, not raised, so it cannot interrupt the stop sequence.
+
+    Parameters
+    ----------
+    signals : tuple of str
+        Names of the signals.
+
+    Yields
+    ------
+    dict
+        ``state["pending"]`` lists the signals that arrived; the caller sets
+        ``state["stopping"]`` once it has begun the safe stop.
     """
     state = {"pending": [], "stopping": False}
     import multiprocessing
@@ -97,10 +77,6 @@ def stop_on_signals(signals=("SIGINT", "SIGTERM")):
     finally:
         for sig, h in old.items():
             signal.signal(sig, h)
-
-
-class EngineDoesNotFire(SafetyStop):
-    """START: the throttle reached 2.2 V without the torque rising above -10 ft-lb."""
 
 
 @dataclass(frozen=True)
@@ -143,7 +119,22 @@ class SafetyLimits:
 
 def check_measurement(speed_rpm: float, torque_ftlb: float, actuator_volts: float, limits: SafetyLimits,
                       guard_limit_switch: bool = True):
-    """Return ``(exception class, reason)`` for a reading that must stop the cell, else None."""
+    """Whether a reading must stop the cell.
+
+    Parameters
+    ----------
+    speed_rpm, torque_ftlb, actuator_volts : float
+        The reading.
+    limits : SafetyLimits
+    guard_limit_switch : bool
+        Also check the limit-switch band of the position.
+
+    Returns
+    -------
+    (type, str) or None
+        The trip class (:class:`~tuken.cell.MeasurementTrip` or
+        :class:`~tuken.cell.LimitSwitchTrip`) and the reason, or None for a good reading.
+    """
     for name, v in (("speed", speed_rpm), ("torque", torque_ftlb), ("actuator position", actuator_volts)):
         if not math.isfinite(v):
             return MeasurementTrip, f"{name} measurement is {v!r} (not a number)"
@@ -164,6 +155,20 @@ class HangWatchdog:
 
     Used for a control loop that hangs altogether (a blocked call); missed deadlines of a
     running loop are detected by ``TestCell.wait_next`` itself.
+
+    Parameters
+    ----------
+    timeout_s : float
+        Longest silence (wall s), > 0.
+    on_timeout : callable
+        Called once, in the watchdog thread, with the reason.
+    poll_s : float, optional
+        Polling interval (default ``min(0.05, timeout_s / 4)``).
+
+    Raises
+    ------
+    ValueError
+        For a timeout that is not positive.
     """
 
     def __init__(self, timeout_s: float, on_timeout, poll_s: float | None = None):
@@ -178,6 +183,13 @@ class HangWatchdog:
         self._thread = threading.Thread(target=self._run, name="tuken-watchdog", daemon=True)
 
     def start(self):
+        """Start the watchdog thread.
+
+        Returns
+        -------
+        HangWatchdog
+            Itself.
+        """
         self._last = time.monotonic()
         self._thread.start()
         return self

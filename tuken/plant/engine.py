@@ -17,10 +17,8 @@ speed of the start of the period) -> fuel -> firing delay (Eq 3.5) -> combustion
 """
 from __future__ import annotations
 
-import json
 import math
-from dataclasses import asdict, dataclass, fields, replace
-from importlib import resources
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -37,6 +35,7 @@ from .blocks import (
     volts_from_torque,
     volts_to_counts,
 )
+from .parameters import PlantParameters, load_calibrated  # noqa: F401  (re-exported)
 
 __all__ = ["PlantParameters", "EngineDynoPlant", "OpenLoopRun", "load_calibrated", "DT"]
 
@@ -47,122 +46,6 @@ DT = 0.02
 #: gives 230 ft-lb at 1500 rpm and 78 BHP (186 ft-lb at 2200 rpm); other points plausible.
 FULL_LOAD_RPM = (600.0, 900.0, 1200.0, 1500.0, 1800.0, 2200.0, 2400.0, 2600.0)
 FULL_LOAD_FTLB = (120.0, 180.0, 215.0, 230.0, 222.0, 186.0, 120.0, 0.0)
-
-
-@dataclass(frozen=True)
-class PlantParameters:
-    """Physical parameters of the simulated John Deere 4276T / GE TLC-2544 test cell.
-
-    Units are in each name's suffix.  Actuator (Section 3.1, listings): ``act_latency_s``
-    microprocessor latency; ``act_v_zero`` sensor voltage at lever position 0 (rack
-    closed); ``act_steps_per_in`` (1/8 in = 100 steps, Section 6.1); ``act_max_speed_in_s``
-    (15 in/s, Table 3.1); ``act_slew_steps_s`` speed of the ``M+5``/``M-5`` slew.
-    Governor (Eqs 3.1-3.4): flyweight mass ``gov_m_kg``, radius ``gov_r0_m`` and its growth
-    with valve travel ``gov_lam`` (m/m), drive ratio ``gov_gear``, effective mass
-    ``gov_me_kg``, viscous friction ``gov_beta_ns_m``, spring ``gov_k_n_m``, lever constant
-    ``gov_kl_n_in``, metering piston area ``gov_area_m2``, transfer-pump constant
-    ``gov_kt_pa_s`` (Pa per rad/s), preload ``gov_f0_n``, metering constant
-    ``gov_km_mm3_m`` (mm^3/stroke per m), valve travel ``gov_x_max_m``.
-    Combustion (Eqs 3.5-3.6): ``ke_ftlb_mm3`` torque per mm^3/stroke, ``firing_delay_scale``
-    (1 = Eq 3.5), ``injection_lag_s``, turbocharger ``turbo_fraction`` and ``turbo_tau_s``,
-    ``na_full_load_factor`` (full load without turbocharger).  Inertia and friction (Eqs
-    3.7-3.8): ``inertia_slugft2`` (5.248 slug-ft^2 = 7.12 kg m^2 from the listing's
-    0.2748081), ``friction_b_ftlb_rpm``, ``friction_t0_ftlb``.  Dynamometer controller (Eq
-    3.9): ``dyno_kp_ftlb_rpm``, ``dyno_ki_ftlb_rpms``, ``dyno_tau_c_s`` (current loop),
-    ``dyno_tau_r_s`` (reference lag), ``dyno_ref_delay_s`` (dead time of the controller's
-    reference input).  Measurement: ``torque_noise_ftlb_rthz`` load-cell
-    noise density, ``combustion_noise_ftlb`` cycle-to-cycle torque variation (std),
-    ``combustion_noise_tau_s``, ``speed_noise_rpm``.
-    """
-
-    act_latency_s: float = 0.10
-    act_v_zero: float = 4.40
-    act_steps_per_in: float = 800.0
-    act_max_speed_in_s: float = 15.0
-    act_slew_steps_s: float = 25.0
-    gov_m_kg: float = 0.40
-    gov_r0_m: float = 0.030
-    gov_lam: float = 0.05
-    gov_gear: float = 0.5
-    gov_me_kg: float = 2.0
-    gov_beta_ns_m: float = 90.0
-    gov_k_n_m: float = 2000.0
-    gov_kl_n_in: float = 96.0
-    gov_area_m2: float = 1.0e-5
-    gov_kt_pa_s: float = 4800.0
-    gov_f0_n: float = 24.6
-    gov_km_mm3_m: float = 9300.0
-    gov_x_max_m: float = 0.015
-    ke_ftlb_mm3: float = 2.3
-    firing_delay_scale: float = 1.0
-    injection_lag_s: float = 0.01
-    turbo_fraction: float = 0.10
-    turbo_tau_s: float = 1.0
-    na_full_load_factor: float = 0.85
-    inertia_slugft2: float = 5.248
-    friction_b_ftlb_rpm: float = 0.015
-    friction_t0_ftlb: float = 15.0
-    dyno_kp_ftlb_rpm: float = 3.0
-    dyno_ki_ftlb_rpms: float = 12.0
-    dyno_tau_c_s: float = 0.05
-    dyno_tau_r_s: float = 0.3
-    dyno_ref_delay_s: float = 0.0
-    torque_noise_ftlb_rthz: float = 1.5
-    combustion_noise_ftlb: float = 1.0
-    combustion_noise_tau_s: float = 0.1
-    speed_noise_rpm: float = 1.0
-
-    def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f"plant parameter {f.name} must be a finite number, got {v!r}")
-        positive = ("act_steps_per_in", "act_max_speed_in_s", "act_slew_steps_s", "gov_m_kg", "gov_r0_m",
-                    "gov_gear", "gov_me_kg", "gov_beta_ns_m", "gov_k_n_m", "gov_kl_n_in", "gov_km_mm3_m",
-                    "gov_x_max_m", "ke_ftlb_mm3", "turbo_tau_s", "inertia_slugft2", "dyno_kp_ftlb_rpm",
-                    "dyno_ki_ftlb_rpms", "dyno_tau_c_s", "dyno_tau_r_s", "combustion_noise_tau_s")
-        for name in positive:
-            if getattr(self, name) <= 0:
-                raise ValueError(f"plant parameter {name} must be positive, got {getattr(self, name)!r}")
-        for name in ("act_latency_s", "injection_lag_s", "dyno_ref_delay_s", "firing_delay_scale", "torque_noise_ftlb_rthz",
-                     "combustion_noise_ftlb", "speed_noise_rpm", "friction_b_ftlb_rpm", "friction_t0_ftlb",
-                     "gov_lam", "gov_area_m2", "gov_kt_pa_s"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"plant parameter {name} must be >= 0, got {getattr(self, name)!r}")
-        if not 0 <= self.turbo_fraction < 1 or not 0 < self.na_full_load_factor <= 1:
-            raise ValueError("turbo_fraction must lie in [0, 1) and na_full_load_factor in (0, 1]")
-        # the governor must stay statically stable up to 3200 rpm
-        wg = self.gov_gear * 3200 * 2 * math.pi / 60
-        if self.gov_k_n_m - self.gov_m_kg * self.gov_lam * wg * wg <= 0:
-            raise ValueError("governor effective stiffness K - m*lam*w_g^2 must stay positive up to 3200 rpm")
-
-    def replace(self, **changes) -> "PlantParameters":
-        """A copy with some parameters changed (a different engine)."""
-        return replace(self, **changes)
-
-    def as_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "PlantParameters":
-        names = {f.name for f in fields(cls)}
-        unknown = set(d) - names
-        if unknown:
-            raise ValueError(f"unknown plant parameters: {sorted(unknown)}")
-        return cls(**{k: float(v) for k, v in d.items()})
-
-
-def load_calibrated() -> PlantParameters:
-    """The calibrated parameters shipped in ``tuken/data/cell_calibrated.json``.
-
-    Falls back to the uncalibrated defaults of :class:`PlantParameters` if the file is
-    missing (documented fallback; :mod:`tuken.plant.calibrate` writes it).
-    """
-    try:
-        text = resources.files("tuken.data").joinpath("cell_calibrated.json").read_text()
-    except (FileNotFoundError, ModuleNotFoundError):
-        return PlantParameters()
-    return PlantParameters.from_dict(json.loads(text)["parameters"])
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,6 +68,12 @@ class OpenLoopRun:
     actuator_steps: np.ndarray
 
     def plot(self):
+        """Speed, load torque and actuator position of the run against time.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         import matplotlib.pyplot as plt
         fig, ax = plt.subplots(3, 1, sharex=True, figsize=(8, 6))
         ax[0].plot(self.time_s, self.speed_rpm)
@@ -278,7 +167,17 @@ class EngineDynoPlant:
         return v
 
     def full_load_fuel(self, rpm: float) -> float:
-        """Largest fuel per stroke (mm^3) the full-load stop allows at a speed."""
+        """Largest fuel per stroke the full-load stop allows at a speed.
+
+        Parameters
+        ----------
+        rpm : float
+
+        Returns
+        -------
+        float
+            mm^3 per stroke.
+        """
         xs, ys = self._fl_rpm, self._fl_q
         if rpm <= xs[0]:
             return ys[0]
@@ -289,7 +188,18 @@ class EngineDynoPlant:
         return ys[-1]
 
     def lever_in(self, steps: float | None = None) -> float:
-        """Throttle (speed-lever) position in inches for an actuator position in steps."""
+        """Throttle (speed-lever) position for an actuator position.
+
+        Parameters
+        ----------
+        steps : float, optional
+            Actuator steps (default: the actuator's present position).
+
+        Returns
+        -------
+        float
+            Inches.
+        """
         s = self.actuator.steps if steps is None else steps
         return s / self.params.act_steps_per_in
 
@@ -302,17 +212,46 @@ class EngineDynoPlant:
 
     # ------------------------------------------------------------------ inputs
     def command_steps(self, n: int) -> bool:
-        """Relative actuator command (steps, + opens); returns False if the actuator lost it."""
+        """Relative actuator command.
+
+        Parameters
+        ----------
+        n : int
+            Steps; positive opens.
+
+        Returns
+        -------
+        bool
+            False if the actuator lost it (the serial-loss fault of Section 5.6).
+        """
         return self.actuator.command(int(n), self.t)
 
     def slew(self, direction: int) -> None:
+        """Slew the actuator (``M+5`` / ``M-5``) until stopped.
+
+        Parameters
+        ----------
+        direction : int
+            +1 opens, -1 closes.
+        """
         self.actuator.slew(direction, self.t)
 
     def stop_actuator(self) -> None:
         self.actuator.stop(self.t)
 
     def write_speed_count(self, count: int) -> None:
-        """The analog output to the dynamometer controller (0..4095 counts)."""
+        """The analog output to the dynamometer controller.
+
+        Parameters
+        ----------
+        count : int
+            0..4095 counts.
+
+        Raises
+        ------
+        ValueError
+            For a count outside 0..4095.
+        """
         c = int(count)
         if not 0 <= c <= 4095:
             raise ValueError(f"speed-reference count must lie in 0..4095, got {count!r}")
@@ -320,6 +259,12 @@ class EngineDynoPlant:
         self.wset = speed_from_reference_count(c)
 
     def set_speed_reference(self, rpm: float) -> None:
+        """Speed reference through the listing's output calibration (:func:`~tuken.plant.blocks.speed_reference_count`).
+
+        Parameters
+        ----------
+        rpm : float
+        """
         self.write_speed_count(speed_reference_count(rpm))
 
     # ------------------------------------------------------------------ dynamics
@@ -364,26 +309,58 @@ class EngineDynoPlant:
         return a + self._ref_frac * (buf[(self._ref_i - self._ref_n - 1) % nb] - a)
 
     def advance(self, seconds: float) -> None:
-        """Advance by a whole number of base periods (rounded up; at least zero)."""
+        """Advance by a whole number of 50 Hz base periods (rounded up; at least zero).
+
+        Parameters
+        ----------
+        seconds : float
+        """
         n = int(math.ceil(seconds / self.dt - 1e-9))
         for _ in range(max(n, 0)):
             self.step()
 
     # ------------------------------------------------------------------ operating points
     def steady_torque(self, rpm: float, steps: float) -> float:
-        """Steady load torque (ft-lb) at a held speed and actuator position (static model)."""
+        """Steady load torque at a held speed and actuator position (static model).
+
+        Parameters
+        ----------
+        rpm : float
+        steps : float
+            Actuator position (steps).
+
+        Returns
+        -------
+        float
+            ft-lb.
+        """
         g = self.governor
         x = g.static_x(rpm, steps / self.params.act_steps_per_in)
         q = min(max(g.fuel(x), 0.0), self.full_load_fuel(rpm))
         return self.params.ke_ftlb_mm3 * q - self.dyno.friction(rpm)
 
     def trim(self, rpm: float, torque_ftlb: float = 0.0) -> float:
-        """Put the plant in steady state at a speed and load torque; returns actuator steps.
+        """Put the plant in steady state at a speed and load torque.
 
         The actuator position is found by bisection on the static model and all states
         (governor, delay line, turbo, dynamometer integral, prefilter) are set to the
         equilibrium; the speed reference is set to ``rpm`` (through the output count).
-        Raises ValueError if the torque is not reachable at that speed.
+
+        Parameters
+        ----------
+        rpm : float
+        torque_ftlb : float
+            Load torque (ft-lb).
+
+        Returns
+        -------
+        float
+            The actuator position (steps).
+
+        Raises
+        ------
+        ValueError
+            If the torque is not reachable at that speed.
         """
         self.set_speed_reference(rpm)
         rpm = self.wset
@@ -424,10 +401,25 @@ class EngineDynoPlant:
     def simulate_open_loop(self, commands, speed_ref_rpm) -> OpenLoopRun:
         """Run open loop: ``commands[k]`` relative steps and ``speed_ref_rpm[k]`` at period k.
 
-        Both are sequences of equal length (one entry per 50 Hz period; a scalar speed
-        reference is broadcast).  The command of period k is issued at the start of the
-        period; outputs are those at the end of it.  This is the fast path for long runs:
-        one tight loop, no per-sample Python objects.
+        The command of period k is issued at the start of the period; outputs are those at the
+        end of it.  This is the fast path for long runs: one tight loop, no per-sample Python
+        objects.
+
+        Parameters
+        ----------
+        commands : array_like
+            One relative command (steps) per 50 Hz period.
+        speed_ref_rpm : float or array_like
+            Speed reference per period (a scalar is broadcast).
+
+        Returns
+        -------
+        OpenLoopRun
+
+        Raises
+        ------
+        ValueError
+            For non-finite commands or references.
         """
         cmd = np.asarray(commands, dtype=float).ravel()
         ref = np.broadcast_to(np.asarray(speed_ref_rpm, dtype=float), cmd.shape).ravel()
@@ -466,6 +458,11 @@ class EngineDynoPlant:
                            out[4], out[5], out[6], out[7], out[8])
 
     def describe(self) -> dict:
+        """Returns
+        -------
+        dict
+            The plant's options, seed and parameters.
+        """
         return {"cell": "EngineDynoPlant", "prefilter_rad_s": self.prefilter_rad_s,
                 "turbocharged": self.turbocharged, "seed": self.seed, "noise": self.noise,
                 "parameters": self.params.as_dict()}

@@ -14,13 +14,14 @@ Every strategy has the interface of :class:`tuken.strategies.base.Strategy`:
 ``prepare(cell, rng)``, ``begin(torque0, speed0)``, ``control(sample, r, de, u_prev)``
 and ``observe(sample, u, de)``; :func:`tuken.run.run_cycle` drives them.
 """
+from tuken.cell import Measurement as Sample  # the former name of the read passed to control()
+
 from .adaptive import AdaptiveRegulator
 from .base import (
     STRATEGY_NAMES,
     Action,
     ActuatorLimits,
     RSTLaw,
-    Sample,
     Strategy,
     Timing,
     control_timing,
@@ -37,7 +38,25 @@ __all__ = ["Action", "ActuatorLimits", "RSTLaw", "STRATEGY_NAMES", "Sample", "St
 
 
 def make_strategy(name: str, **options) -> Strategy:
-    """A fresh strategy by its CLI name (see the table above); ``options`` go to the class."""
+    """A fresh strategy by its CLI name (see the table above).
+
+    Parameters
+    ----------
+    name : str
+        ``"one-shot"``, ``"one-shot-cancel"``, ``"gain-scheduling"``, ``"adaptive"`` or ``"fixed"``.
+    **options
+        Keyword arguments of the class (``config``, ``tau``, ``models``, ...).
+
+    Returns
+    -------
+    Strategy
+        Unprepared.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name.
+    """
     if name == "one-shot":
         return OneShot(cancel_zeros=False, **options)
     if name == "one-shot-cancel":

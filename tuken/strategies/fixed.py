@@ -18,6 +18,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from tuken import cell as cells
+from tuken.hardware.simulated import default_cell
+
 from .base import ONESHOT_LIMITS
 from .config import get_config
 from .oneshot import OneShotDesign, _FixedRSTStrategy, identify_cell
@@ -65,9 +68,8 @@ class FixedController(_FixedRSTStrategy):
         super().__init__(antiwindup)
         cfg = get_config(config)
         self.config = cfg
-        tau = cfg.tau if tau is None else tau
-        models = cfg.models if models is None else models
-        self.observer = cfg.observer if observer is None else observer
+        tau, models, observer = cfg.resolve(tau, models, observer)
+        self.observer = observer
         self.ident_options = dict(ident_options or {})
         if model not in ("nominal-cell", "eq4.35"):
             raise ValueError(f"model must be 'nominal-cell' or 'eq4.35', got {model!r}")
@@ -85,21 +87,25 @@ class FixedController(_FixedRSTStrategy):
             out = EQ_4_35
         else:
             if self.design_cell is None:
-                from .base import _port, default_cell
                 opts = {} if cell_model == "physical" else {"model": cell_model}
                 cell = default_cell(seed=self.design_seed, prefilter=1.45, **opts)
             else:
-                from .base import _port
                 cell = self.design_cell()
-            port = _port(cell)
-            port.startup()
-            gp, gd, _ = identify_cell(port, models=self.models, method=self.method, **self.ident_options)
-            port.shutdown()
+            cell.startup()
+            gp, gd, _ = identify_cell(cell, models=self.models, method=self.method, **self.ident_options)
+            cells.shutdown(cell)
             out = (gp, gd)
         _CACHE[key] = out
         return out
 
     def prepare(self, cell, rng=None) -> None:
+        """Parameters
+        ----------
+        cell : tuken.cell.Cell
+            The test cell.
+        rng : numpy.random.Generator, optional
+            Unused (the preparation is deterministic given the cell).
+        """
         cell_model = _cell_model(cell)
         gp, gd = self._nominal_models(cell_model)
         kw = {"h": 0.2} if self.model == "eq4.35" else {}

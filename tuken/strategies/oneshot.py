@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import ONESHOT_LIMITS, Action, RSTLaw, Sample, Strategy, Timing, control_timing
+from tuken.cell import Measurement
+
+from .base import ONESHOT_LIMITS, Action, RSTLaw, Strategy, Timing, control_timing
 from .config import get_config, listing_observer
 
 __all__ = ["OneShot", "OneShotDesign", "design_from_models", "identify_cell", "DEFAULT_MODELS", "ALL_MODELS"]
@@ -52,6 +54,27 @@ class OneShotDesign:
     (delay-free throttle model at ``h``), ``placement`` (``PolePlacementDesign``),
     ``ff`` (``FeedforwardDesign``), ``ff_num``/``ff_den`` (compensator with its extra
     delay folded in), ``problems`` (reasons the design is doubtful), ``R``, ``S``, ``T``.
+
+    Parameters
+    ----------
+    gp, gd : Candidate-like
+        The throttle-torque and speed-torque models (``num``, ``den`` continuous, descending
+        powers of s, ``delay_s``).
+    cancel_zeros : bool
+        Cancel the plant zeros (Eq 5.16) or not (Eq 5.19).
+    tau : float
+        Desired closed-loop time constant (s).
+    observer : float or str
+        Observer rule of :func:`tuken.design.pole_placement` (``"listing"`` picks the
+        listing's rule by model order).
+    h : float, optional
+        Control period (s); default from the ``KDEL``/``FSAMPLE`` table.
+    kdel : int, optional
+        Smith-predictor delay (periods); default from the table.
+    integrator : bool
+        Integral action in R.
+    timing_table : str
+        ``"extended"`` or ``"listing"`` (:func:`~tuken.strategies.base.control_timing`).
     """
 
     def __init__(self, gp, gd, *, cancel_zeros=False, tau=0.25, observer="search", h=None,
@@ -98,6 +121,12 @@ class OneShotDesign:
         self.ff_num, self.ff_den = num, den
 
     def summary(self) -> dict:
+        """Returns
+        -------
+        dict
+            The models, timing, discrete model, R, S, T, observer, feedforward and problems,
+            JSON-ready.
+        """
         def tf(c):
             return {"model": int(getattr(c, "model", 0)), "num": [float(v) for v in c.num],
                     "den": [float(v) for v in c.den], "delay_s": float(c.delay_s)}
@@ -118,7 +147,19 @@ class OneShotDesign:
 
 def design_from_models(gp, gd, **kw) -> OneShotDesign:
     """:class:`OneShotDesign` from two identified models (any objects with ``num``,
-    ``den`` (continuous, descending powers of s) and ``delay_s``)."""
+    ``den`` (continuous, descending powers of s) and ``delay_s``).
+
+    Parameters
+    ----------
+    gp, gd : Candidate-like
+        Throttle-torque and speed-torque models.
+    **kw
+        Keywords of :class:`OneShotDesign`.
+
+    Returns
+    -------
+    OneShotDesign
+    """
     return OneShotDesign(gp, gd, **kw)
 
 
@@ -129,6 +170,19 @@ def identify_cell(cell, *, speed_rpm=None, models=(1, 2, 3, 4, 5, 6), method="pm
     candidates (``tuken.ident.Candidate``) and the two ``StepIdentification`` results.
     Raises RuntimeError if no admissible model is found (the run reports it as a failed
     preparation).
+
+    Parameters
+    ----------
+    cell : tuken.cell.Cell
+        Runs the step tests (``step_tests``).
+    speed_rpm : float, optional
+        Base speed of the tests (default idle).
+    models : sequence of int
+        Candidate structures (Tables 6.1-6.4).
+    method : str
+        Estimator of :func:`tuken.ident.identify_step`.
+    **ident_options
+        More keywords of :func:`tuken.ident.identify_step`.
     """
     from tuken.ident import identify_step
 
@@ -163,7 +217,7 @@ class _FixedRSTStrategy(Strategy):
         self.law = RSTLaw(d.R, d.S, d.T, d.b, d.a, d.kdel, d.ff_num, d.ff_den,
                           offset=torque0, antiwindup=self.antiwindup)
 
-    def control(self, sample: Sample, r: float, de: float, u_prev: float) -> Action:
+    def control(self, sample: Measurement, r: float, de: float, u_prev: float) -> Action:
         blo, bhi = self.limits.bounds(sample.position_v, u_prev, self.c_start)
         u, uu, yhat, em = self.law.step(r, sample.torque_ftlb, de, (blo, bhi))
         return Action(u=u, u_unlimited=uu, params={"y_hat": yhat, "e_m": em},
@@ -210,9 +264,7 @@ class OneShot(_FixedRSTStrategy):
         super().__init__(antiwindup)
         cfg = get_config(config)
         self.config = cfg
-        tau = cfg.tau if tau is None else tau
-        models = cfg.models if models is None else models
-        observer = cfg.observer if observer is None else observer
+        tau, models, observer = cfg.resolve(tau, models, observer)
         if fsample is not None and (int(fsample) != fsample or not 1 <= int(fsample) <= 50):
             raise ValueError(f"fsample must be a whole number of Hz in 1..50, got {fsample!r}")
         self.fsample = None if fsample is None else int(fsample)
@@ -224,6 +276,13 @@ class OneShot(_FixedRSTStrategy):
         self.tau, self.models, self.method, self.observer = float(tau), tuple(models), method, observer
 
     def prepare(self, cell, rng=None) -> None:
+        """Parameters
+        ----------
+        cell : tuken.cell.Cell
+            The test cell.
+        rng : numpy.random.Generator, optional
+            Unused (the preparation is deterministic given the cell).
+        """
         gp, gd, _ = identify_cell(cell, models=self.models, method=self.method, **self.ident_options)
         self.design = OneShotDesign(gp, gd, cancel_zeros=self.cancel_zeros, tau=self.tau,
                                     observer=self.observer, timing_table=self.config.timing,

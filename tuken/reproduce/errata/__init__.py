@@ -37,9 +37,9 @@ The findings were recorded by the engineers who built each layer: ``book/finding
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
-from ...scorecard import ComparisonTable
+from ...comparison import ComparisonTable
 from . import catalogue
 from .appendix_a import *  # noqa: F403  (the evidence functions, registered on import)
 from .appendix_a import __all__ as _all_a

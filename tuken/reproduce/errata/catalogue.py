@@ -9,15 +9,13 @@ registration without its counterpart.
 from __future__ import annotations
 
 import html
-import math
 import re
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
-from typing import Callable
 
-import numpy as np
-
+from ...text import format_value as _fmt
 from .._rules import scored_tables
 
 __all__ = ["KINDS", "CHAPTERS", "Erratum", "Evidence", "evidence_for", "load", "errata", "by_id", "evidence",
@@ -44,23 +42,6 @@ CHAPTERS: dict[str, str] = {c["key"]: c["title"] for c in _INDEX}
 
 
 # ----------------------------------------------------------------------------- result objects
-def _fmt(v) -> str:
-    if isinstance(v, (bool, np.bool_)):
-        return str(bool(v))
-    if isinstance(v, (int, np.integer)):
-        return str(int(v))
-    if isinstance(v, (float, np.floating)):
-        v = float(v)
-        if v == 0 or not math.isfinite(v):
-            return str(v)
-        return f"{v:.4g}" if 1e-3 <= abs(v) < 1e5 else f"{v:.3e}"
-    if isinstance(v, complex):
-        return f"{v.real:.4g}{v.imag:+.4g}j"
-    if isinstance(v, (tuple, list, np.ndarray)):
-        return "(" + ", ".join(_fmt(x) for x in v) + ")"
-    return str(v)
-
-
 @dataclass(frozen=True, repr=False)
 class Evidence:
     """Computed evidence for one erratum.

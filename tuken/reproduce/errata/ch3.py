@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ... import reference as ref
-from ...scorecard import Comparison, ComparisonTable
+from ...comparison import Comparison, ComparisonTable
 from ._helpers import _hu
 from .catalogue import Evidence, evidence_for
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ... import reference as ref
-from ...scorecard import Comparison, ComparisonTable
+from ...comparison import Comparison, ComparisonTable
 from ._helpers import _add
 from .catalogue import Evidence, evidence_for
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ... import reference as ref
-from ...scorecard import Comparison, ComparisonTable
+from ...comparison import Comparison, ComparisonTable
 from ._helpers import _a, _add, _case_polys, _hu, _match_roots
 from .catalogue import Evidence, evidence_for
 
