@@ -91,6 +91,9 @@ class _Interrupting(SimulatedTestCell):
 
 @pytest.mark.slow
 def test_sigint_during_the_cycle_is_an_invalid_run_with_the_cell_safe(tmp_path):
+    # a process started in the background of a shell has SIGINT ignored; the run must restore
+    # whatever handler it found, not necessarily Python's default one
+    before = signal.getsignal(signal.SIGINT)
     rec = RunRecord(tmp_path / "r")
     cell = _Interrupting(200, "signal", seed=1, journal=rec.journal_path)
     run = run_cycle("fixed", cell=cell, cycle=SHORT, progress=False, record=rec)
@@ -101,7 +104,7 @@ def test_sigint_during_the_cycle_is_an_invalid_run_with_the_cell_safe(tmp_path):
     r = read_run_record(tmp_path / "r")
     assert r["state"] == "stopped" and "SIGINT" in r["reason"] and r["n_seconds"] >= 5
     assert any(e.get("event") == "trip" and "SIGINT" in e["reason"] for e in read_journal(rec.journal_path))
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler     # handlers restored
+    assert signal.getsignal(signal.SIGINT) is before                         # handlers restored
 
 
 @pytest.mark.slow
