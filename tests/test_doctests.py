@@ -12,7 +12,7 @@ MODULES = [
     "tuken.ident._checks", "tuken.ident.models", "tuken.ident.pmf", "tuken.ident.rls",
     "tuken.ident.srivc", "tuken.ident.identify", "tuken.ident.discretize", "tuken.ident.search",
     "tuken.ident.candidates", "tuken.ident.miso", "tuken.ident.experiments",
-    "tuken.design._discrete", "tuken.design.placement", "tuken.design.feedforward",
+    "tuken.design._discrete", "tuken.design.desired", "tuken.design.placement", "tuken.design.feedforward",
     "tuken.design.report", "tuken.design.smith", "tuken.design.controller", "tuken.design.safe", "tuken.design.dissertation",
 ]
 

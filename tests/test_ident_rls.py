@@ -43,8 +43,11 @@ def test_ud_equals_batch_least_squares(seed, N, p, log_scale):
     assert np.all(np.tril(est.U, -1) == 0)
     assert np.linalg.eigvalsh(0.5 * (P + P.T)).min() > 0
     if N >= 3 * p:
-        # with a diffuse prior, the same as ordinary least squares
-        np.testing.assert_allclose(est.theta, batch_least_squares(Phi, y), rtol=1e-5,
+        # with a diffuse prior, the same as ordinary least squares, up to the prior's own pull:
+        # (Phi'Phi + I/p0)^-1 differs from (Phi'Phi)^-1 by about 1/(p0 lambda_min(Phi'Phi)) relative
+        # (1.3e-5 for N = 8 samples of scale 1e-3: not numerical noise, the prior itself)
+        prior = 1.0 / (p0 * np.linalg.eigvalsh(Phi.T @ Phi).min())
+        np.testing.assert_allclose(est.theta, batch_least_squares(Phi, y), rtol=1e-5 + 2 * prior,
                                    atol=1e-7 * np.abs(ref).max())
 
 

@@ -53,9 +53,10 @@ from __future__ import annotations
 import numpy as np
 
 from ._checks import NoInformationError, finite_array, finite_scalar, positive
+from ._fit import MIN_F, FitRules, _pmf_ls, _result, choose_lam
 from .candidates import Candidate, StepIdentification
 from .discretize import convert_listing, sampled_step_response
-from .identify import MIN_F, FitRules, _fit_structure, _pmf_ls, _result, choose_lam
+from .identify import _fit_structure
 from .models import MODEL_STRUCTURES, resolve_structure
 from .pmf import poisson_filter_coefficients
 
