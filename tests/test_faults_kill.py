@@ -39,8 +39,11 @@ def _n_seconds(d):
 
 def _start(d):
     env = dict(os.environ, TQDM_DISABLE="1")
+    # the robust configuration: the listing's own controller goes unstable 11 s into the cycle on
+    # this cell (0.55 s of wall time at speedup 20), and a signal that comes later finds a run that
+    # has already stopped itself and closed the rack (no watchdog event to wait for)
     return subprocess.Popen([sys.executable, "-m", "tuken", "run", "--cell", "emulated", "--speedup", "20",
-                             "--no-progress", "--out", str(d)], env=env,
+                             "--config", "robust", "--no-progress", "--out", str(d)], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 
 
