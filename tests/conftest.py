@@ -25,7 +25,7 @@ import pytest  # noqa: E402
 from hypothesis import settings  # noqa: E402
 
 # property tests draw the same examples on every run and machine (a CI run must not depend on
-# which examples a random exploration happened to try; `--hypothesis-seed` still varies them)
+# which examples a random exploration happened to try)
 settings.register_profile("tuken", derandomize=True, database=None)
 settings.load_profile("tuken")
 
