@@ -83,8 +83,9 @@ def test_every_figure_is_in_the_book(text, number):
 
 @pytest.fixture(scope="module")
 def sources():
-    from tuken.scorecard import Scorecard
-    card = Scorecard.collect()
+    # the scorecard notebook's collection, from the on-disk cache keyed by the package's source hash
+    from tuken.scorecard import collect_cached
+    card = collect_cached()
     return {r.source for t in card.groups.values() for r in t}
 
 

@@ -343,7 +343,10 @@ def test_cli_rejects_an_out_that_is_a_file_or_unreachable_scheduler(tmp_path, ca
     assert main(["study", "--out", str(f)]) == 1
     assert "exists and is not a directory" in capsys.readouterr().err
     pytest.importorskip("distributed")
-    assert main(["study", "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:9"]) == 1
+    assert main(["study", "--out", str(tmp_path / "o"), "--connect-timeout", "0"]) == 1
+    assert "--connect-timeout must be positive, got 0" in capsys.readouterr().err
+    assert main(["study", "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:9",
+                 "--connect-timeout", "1"]) == 1
     err = capsys.readouterr().err.strip()
     assert "--scheduler tcp://127.0.0.1:9: cannot connect" in err and "\n" not in err
 

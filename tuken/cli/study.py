@@ -39,6 +39,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on a Dask cluster (e.g. tcp://host:8786; needs pip install tuken[cluster])")
+    p.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
+                   help="seconds to wait for the --scheduler to answer (default 10)")
     p.add_argument("--out", metavar="DIR", required=True, help="directory of study.csv, study.json, study.png")
     p.add_argument("--no-plot", action="store_true", help="do not write study.png")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -111,6 +113,8 @@ def main(args) -> int:
         return _fail(f"--seeds must lie in 1..10000, got {args.seeds}")
     if args.workers is not None and args.workers < 1:
         return _fail(f"--workers must be at least 1, got {args.workers}")
+    if not args.connect_timeout > 0:
+        return _fail(f"--connect-timeout must be positive, got {args.connect_timeout}")
     if args.workers is not None and args.scheduler:
         return _fail("--workers and --scheduler exclude each other (the cluster has its own workers)")
     if args.sample is not None and args.sample < 1:
@@ -145,7 +149,7 @@ def main(args) -> int:
         except ImportError:
             return _fail("--scheduler needs dask's distributed package (pip install tuken[cluster])")
         try:
-            client = Client(args.scheduler, timeout="10s")
+            client = Client(args.scheduler, timeout=f"{args.connect_timeout}s")
         except (OSError, TimeoutError, ValueError) as exc:
             return _fail(f"--scheduler {args.scheduler}: cannot connect ({exc})")
     from ..cycle import denormalize
