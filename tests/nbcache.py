@@ -31,10 +31,12 @@ import nbformat
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
-#: the longest notebooks first, so that two kernels finish together; ch7 last, so that it finds the
-#: scorecard that the scorecard notebook collected (and cached on disk) instead of collecting it again
-ORDER = ("scorecard", "ch3_system_modelling", "ch4_parameter_estimation", "ch6_1_self_tuning",
-         "ch6_2_adaptive_comparison", "ch8_robustness", "ch5_controller_design")
+#: the longest notebooks first, so that two kernels finish together; the scorecard after the
+#: chapters, so that it reads back the tables they computed (:func:`tuken.reproduce._rules.cached_table`)
+#: instead of computing them again; ch7 last, so that it finds the scorecard that the scorecard
+#: notebook collected (and cached on disk)
+ORDER = ("ch6_2_adaptive_comparison", "ch6_1_self_tuning", "ch4_parameter_estimation", "ch3_system_modelling",
+         "ch5_controller_design", "errata", "ch5_1_epa_cycle", "scorecard", "toolkit_own_data", "ch8_robustness")
 
 
 def _order(paths):

@@ -18,7 +18,8 @@ ROOT = Path(__file__).resolve().parent.parent / "tuken"
 #: lowest first.  Entries of one tuple are siblings: neither may import the other.
 LAYERS = (
     ("",),                                          # tuken/__init__.py: the version
-    ("text",),                                      # the number formatter, the provenance splitter
+    ("text", "memo"),                               # the number formatter, the provenance splitter;
+                                                    # the on-disk cache of results
     ("cell", "poly", "reference", "data", "pool", "statistics"),  # the cell interface and safety stops;
                                                     # polynomials; printed data; executors; Eqs 5.2-5.4, 6.21-6.22
     ("schedule",),                                  # the EPA schedule file

@@ -204,3 +204,55 @@ def test_cache_round_trip(card, tmp_path, monkeypatch):
     again = collect_cached()
     assert again.counts() == card.counts() and again.totals() == card.totals()
     assert path.name == f"scorecard-{sc.source_hash()}.json"
+
+
+# ----------------------------------------------------------------------------- the per-table cache
+def test_a_table_is_computed_once_and_read_back_equal(tmp_path, monkeypatch):
+    """tuken.reproduce._rules.cached_table: the first call computes and stores, later calls (in
+    any process of the same package version) read the stored table back, equal row for row."""
+    from tuken import memo
+    from tuken.reproduce import ch3_system_modelling as ch3
+    from tuken.reproduce._rules import cached_table
+    monkeypatch.setenv("TUKEN_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv("TUKEN_NO_CACHE", raising=False)
+    calls = []
+
+    def compute():
+        calls.append(1)
+        return ch3.TABLES["table3.1-derived"].__wrapped__()
+
+    first = cached_table("table3.1-derived", compute)
+    again = cached_table("table3.1-derived", compute)
+    assert len(calls) == 1 and again == first and again.counts() == first.counts()
+    assert again.rows[0].printed.text == first.rows[0].printed.text   # the printed digits kept
+    stored = tmp_path / f"tables-{memo.source_hash()}" / "table3.1-derived.json"
+    assert stored.is_file()
+    # the registered function goes through the same cache
+    assert ch3.TABLES["table3.1-derived"]() == first and len(calls) == 1
+    with memo.refreshing():                      # a refresh computes again
+        cached_table("table3.1-derived", compute)
+    assert len(calls) == 2
+    stored.write_text("{not json")               # an unreadable entry is computed again
+    assert cached_table("table3.1-derived", compute) == first and len(calls) == 3
+    monkeypatch.setenv("TUKEN_NO_CACHE", "1")    # switched off: computed every time, nothing written
+    stored.unlink()
+    cached_table("table3.1-derived", compute)
+    assert len(calls) == 4 and not stored.exists()
+
+
+def test_the_cache_key_changes_with_any_package_file(tmp_path, monkeypatch):
+    from tuken import memo
+    (tmp_path / "data").mkdir()
+    (tmp_path / "a.py").write_text("x = 1\n")
+    (tmp_path / "data" / "t.csv").write_text("1,2\n")
+    monkeypatch.setattr(memo, "_ROOT", tmp_path)
+    before = memo.source_hash()
+    (tmp_path / "__pycache__").mkdir()
+    (tmp_path / "__pycache__" / "a.cpython-311.pyc").write_bytes(b"\0")
+    assert memo.source_hash() == before          # bytecode is not part of the key
+    (tmp_path / "data" / "t.csv").write_text("1,3\n")
+    assert memo.source_hash() != before          # a data file is
+    monkeypatch.setenv("TUKEN_CACHE_DIR", str(tmp_path / "c"))
+    assert memo.cache_dir() == tmp_path / "c"
+    monkeypatch.delenv("TUKEN_CACHE_DIR")
+    assert memo.cache_dir() == tmp_path.parent / "_build" / ".tuken_cache"

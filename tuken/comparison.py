@@ -403,6 +403,14 @@ class ComparisonTable:
             out[r.status] += 1
         return out
 
+    def to_json(self) -> dict:
+        """A JSON-safe dict that :meth:`from_json` turns back into an equal table."""
+        return {"title": self.title, "note": self.note, "rows": [r.to_json() for r in self.rows]}
+
+    @classmethod
+    def from_json(cls, d: dict) -> ComparisonTable:
+        return cls(d["title"], tuple(Comparison.from_json(r) for r in d["rows"]), d["note"])
+
     def to_markdown(self) -> str:
         lines = ["| " + " | ".join(_HEAD) + " |", "|" + "---|" * len(_HEAD)]
         lines += ["| " + " | ".join(r._cells()) + " |" for r in self.rows]

@@ -7,9 +7,6 @@ scoring rules and the row builders are in :mod:`tuken.comparison` (re-exported h
 """
 from __future__ import annotations
 
-import hashlib
-import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,6 +36,7 @@ from .comparison import (  # noqa: F401  (the rows and their rules, re-exported)
     tolerance_cap,
     welch,
 )
+from .memo import cache_dir, enabled, read_json, reading, refreshing, source_hash, write_json
 from .plots.tables import scorecard_html
 from .reproduce import MODULES, all_tables
 
@@ -117,54 +115,43 @@ class Scorecard:
 
     # ------------------------------------------------------------ JSON
     def to_json(self) -> dict:
-        return {name: {"title": t.title, "note": t.note, "rows": [r.to_json() for r in t]}
-                for name, t in self.groups.items()}
+        return {name: t.to_json() for name, t in self.groups.items()}
 
     @classmethod
     def from_json(cls, data: dict) -> Scorecard:
-        return cls({name: ComparisonTable(g["title"], tuple(Comparison.from_json(r) for r in g["rows"]), g["note"])
-                    for name, g in data.items()})
+        return cls({name: ComparisonTable.from_json(g) for name, g in data.items()})
 
 
 # ----------------------------------------------------------------------------- the on-disk cache
-def source_hash() -> str:
-    """SHA-256 (first 16 hex digits) over every file of the ``tuken`` package (bytecode aside).
-
-    Any change to the package's code, its printed reference data, its errata catalogue, its
-    schedule or its cached campaign results changes the key, so a cached scorecard is never stale.
-    """
-    root = Path(__file__).resolve().parent
-    h = hashlib.sha256()
-    for path in sorted(root.rglob("*")):
-        if path.is_file() and path.suffix != ".pyc" and "__pycache__" not in path.parts:
-            h.update(path.relative_to(root).as_posix().encode())
-            h.update(path.read_bytes())
-    return h.hexdigest()[:16]
-
-
 def cache_path() -> Path:
-    """``$TUKEN_CACHE_DIR/scorecard-<source hash>.json`` (default directory ``_build/.tuken_cache``
-    of the project root)."""
-    base = os.environ.get("TUKEN_CACHE_DIR")
-    folder = Path(base) if base else Path(__file__).resolve().parent.parent / "_build" / ".tuken_cache"
-    return folder / f"scorecard-{source_hash()}.json"
+    """``$TUKEN_CACHE_DIR/scorecard-<source hash>.json`` (:mod:`tuken.memo`; default directory
+    ``_build/.tuken_cache`` of the project root)."""
+    return cache_dir() / f"scorecard-{source_hash()}.json"
 
 
 def collect_cached(refresh: bool = False) -> Scorecard:
     """The scorecard, computed once per package version and reused from the on-disk cache.
 
-    The cache file is :func:`cache_path` (keyed by :func:`source_hash`); ``refresh=True``
-    recomputes and rewrites it.  An unreadable cache file is recomputed.
+    The cache file is :func:`cache_path` (keyed by :func:`~tuken.memo.source_hash`);
+    ``refresh=True`` recomputes it (every table included) and rewrites it, and so does an
+    unreadable cache file.  With
+    ``TUKEN_NO_CACHE=1`` it is always recomputed and never written.  Each table of the collection
+    is itself cached (:func:`tuken.reproduce._rules.scored_tables`), so a collection after the
+    chapter notebooks reads most of its tables back.
     """
     path = cache_path()
-    if not refresh and path.exists():
-        try:
-            return Scorecard.from_json(json.loads(path.read_text(encoding="utf-8")))
-        except (ValueError, KeyError, TypeError):
-            pass
-    card = Scorecard.collect()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".tmp{os.getpid()}")
-    tmp.write_text(json.dumps(card.to_json(), allow_nan=True), encoding="utf-8")
-    tmp.replace(path)
+    if reading() and not refresh:
+        data = read_json(path)
+        if data is not None:
+            try:
+                return Scorecard.from_json(data)
+            except (KeyError, TypeError):
+                pass
+    if refresh:
+        with refreshing():
+            card = Scorecard.collect()
+    else:
+        card = Scorecard.collect()
+    if enabled():
+        write_json(path, card.to_json())
     return card

@@ -4,6 +4,7 @@ from __future__ import annotations
 import functools
 from dataclasses import replace
 
+from .. import memo
 from ..comparison import ComparisonTable
 
 #: groups whose (non-campaign) rows compare the simulated test cell with the 1991 engine
@@ -61,14 +62,38 @@ def classify(name: str, table: ComparisonTable) -> ComparisonTable:
     return ComparisonTable(table.title, tuple(rows), table.note)
 
 
+def cached_table(name: str, compute) -> ComparisonTable:
+    """``compute()``, or the table that an earlier call for group *name* stored on disk.
+
+    The file is ``<cache dir>/tables-<source hash>/<name>.json`` (:mod:`tuken.memo`): the chapter
+    notebooks, the scorecard page and the tests of one version of the package compute each table
+    once between them.  A table computed in another process is read back equal, row for row.
+    """
+    path = memo.cache_dir() / f"tables-{memo.source_hash()}" / f"{name}.json"
+    if memo.reading():
+        data = memo.read_json(path)
+        if data is not None:
+            try:
+                return ComparisonTable.from_json(data)
+            except (KeyError, TypeError):
+                pass
+    table = compute()
+    if memo.enabled():
+        memo.write_json(path, table.to_json())
+    return table
+
+
 def scored_tables(tables: dict, namespace: dict) -> dict:
     """Wrap every function of a module's ``TABLES`` with :func:`classify` (also under its own name
-    in ``namespace``, the module's globals), and return the new ``TABLES``."""
+    in ``namespace``, the module's globals), and return the new ``TABLES``.  A call without
+    arguments, the scorecard's, is cached on disk (:func:`cached_table`)."""
     out = {}
     for name, f in tables.items():
         @functools.wraps(f)
         def wrapped(*args, _f=f, _name=name, **kwargs):
-            return classify(_name, _f(*args, **kwargs))
+            if args or kwargs:
+                return classify(_name, _f(*args, **kwargs))
+            return cached_table(_name, lambda: classify(_name, _f()))
         out[name] = wrapped
         if namespace.get(f.__name__) is f:
             namespace[f.__name__] = wrapped
