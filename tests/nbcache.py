@@ -27,8 +27,6 @@ from dataclasses import dataclass
 from datetime import UTC
 from pathlib import Path
 
-import nbformat
-
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 #: the longest notebooks first, so that two kernels finish together; the scorecard after the
@@ -94,10 +92,16 @@ class Executed:
     """One executed notebook: where it came from and what it produced."""
 
     path: Path
-    notebook: nbformat.NotebookNode | None
+    notebook: object | None             # nbformat.NotebookNode (nbformat is imported when needed:
+                                        # it takes about 2 s, most of it in jsonschema's format checkers)
     seconds: float
     reused: bool
     error: str | None = None
+
+
+#: folders whose files are outputs, not inputs: bytecode, build products and caches (a relative
+#: ``TUKEN_CACHE_DIR`` would put a results cache under ``notebooks/``, where the kernels run)
+_NOT_INPUTS = ("__pycache__", "_build", ".ipynb_checkpoints")
 
 
 def _inputs_mtime() -> float:
@@ -105,7 +109,7 @@ def _inputs_mtime() -> float:
     latest = 0.0
     for folder in (ROOT / "tuken", ROOT / "notebooks"):
         for p in folder.rglob("*"):
-            if p.is_file() and "__pycache__" not in p.parts:
+            if p.is_file() and not any(part in _NOT_INPUTS for part in p.relative_to(folder).parts):
                 latest = max(latest, p.stat().st_mtime)
     return latest
 
@@ -139,6 +143,7 @@ def execute(path: Path, newer_than: float | None = None) -> Executed:
     in the notebook's folder, errors not allowed), and a successful run is stored in the cache
     under the notebook's path, as the book build stores it.
     """
+    import nbformat
     from jupyter_cache.base import CacheBundleIn
     from jupyter_cache.executors.utils import single_nb_execution
 

@@ -1,9 +1,9 @@
 """The book covers every table and figure of the dissertation (issue: the book), and the scorecard
 scores every numeric item of the list."""
+import json
 import re
 from pathlib import Path
 
-import nbformat
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,8 +25,8 @@ def _book_text() -> str:
             continue
         stem = ROOT / m.group(1)
         if stem.with_suffix(".ipynb").exists():
-            nb = nbformat.read(stem.with_suffix(".ipynb"), as_version=4)
-            parts += [c.source for c in nb.cells if c.cell_type == "markdown"]
+            nb = json.loads(stem.with_suffix(".ipynb").read_text(encoding="utf-8"))
+            parts += ["".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown"]
         elif stem.with_suffix(".md").exists():
             parts.append(stem.with_suffix(".md").read_text())
         else:

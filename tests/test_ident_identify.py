@@ -7,8 +7,9 @@
   Ts = 0.01 s, SNR 15 dB.
 
 SNR = 10 log10(var(noise-free output) / var(noise)), white Gaussian noise, seeded.  The
-Monte Carlo runs over 100 (Rao-Garnier) and 50 (step demo) seeds are ``slow``; the fast tests
-run a few seeds of the same set-up.  ``benchmarks/ident_toolkit_mc.py`` prints the tables.
+Monte Carlo runs over 100 (Rao-Garnier) and 50 (step demo) seeds are ``slow`` and live in
+``test_ident_monte_carlo.py`` (a file of their own, so that pytest-xdist can run them beside this
+one); the fast tests here run a few seeds of the same set-up.  ``benchmarks/ident_toolkit_mc.py`` prints the tables.
 """
 import numpy as np
 import pytest
@@ -87,15 +88,6 @@ def test_rao_garnier_snr10_few_seeds():
     assert np.all(np.abs(est - RG_THETA) < 4 * se)
 
 
-@pytest.mark.slow
-def test_rao_garnier_snr10_100_seeds_unbiased():
-    est, se, conv = _rg_monte_carlo(range(100))
-    mean, sd = est.mean(0), est.std(0, ddof=1)
-    assert np.all(np.abs(mean - RG_THETA) < 3 * sd / np.sqrt(100)), (mean, sd)
-    # the reported covariance matches the Monte Carlo spread (within 25 %)
-    assert np.all(np.abs(np.median(se, 0) / sd - 1) < 0.25)
-    assert conv.mean() >= 0.95
-
 
 def _step_demo(seeds):
     out = []
@@ -110,12 +102,6 @@ def test_contsid_step_demo_few_seeds():
     est = _step_demo(range(5))
     np.testing.assert_allclose(est.mean(0), STEP_TRUE, rtol=0.03)
 
-
-@pytest.mark.slow
-def test_contsid_step_demo_50_seeds_unbiased():
-    est = _step_demo(range(50))
-    mean, sd = est.mean(0), est.std(0, ddof=1)
-    assert np.all(np.abs(mean - STEP_TRUE) < 3 * sd / np.sqrt(50)), (mean, sd)
 
 
 @pytest.mark.parametrize("wn", [0.5, 2.0, 10.0, 50.0])

@@ -64,3 +64,24 @@ def test_the_patch_is_applied_once():
     first = AsyncZMQSocketChannel.get_msg
     _poll_in_slices()
     assert AsyncZMQSocketChannel.get_msg is first and first._sliced
+
+
+def test_outputs_under_notebooks_do_not_make_the_cache_stale(tmp_path, monkeypatch):
+    """A results cache or build folder written under notebooks/ (a relative TUKEN_CACHE_DIR seen
+    from the kernels' working directory) is not an input: the executions stay current."""
+    import os
+
+    import nbcache
+    for d in ("tuken", "notebooks/_build/.tuken_cache", "notebooks/.ipynb_checkpoints"):
+        (tmp_path / d).mkdir(parents=True)
+    (tmp_path / "tuken" / "a.py").write_text("")
+    (tmp_path / "notebooks" / "ch.ipynb").write_text("{}")
+    os.utime(tmp_path / "tuken" / "a.py", (1000, 1000))
+    os.utime(tmp_path / "notebooks" / "ch.ipynb", (2000, 2000))
+    monkeypatch.setattr(nbcache, "ROOT", tmp_path)
+    assert nbcache._inputs_mtime() == 2000
+    (tmp_path / "notebooks" / "_build" / ".tuken_cache" / "t.json").write_text("{}")
+    (tmp_path / "notebooks" / ".ipynb_checkpoints" / "ch-checkpoint.ipynb").write_text("{}")
+    assert nbcache._inputs_mtime() == 2000
+    (tmp_path / "tuken" / "b.py").write_text("")         # a new package file is an input
+    assert nbcache._inputs_mtime() > 2000
