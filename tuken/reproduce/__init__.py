@@ -7,7 +7,9 @@ returns a :class:`tuken.scorecard.ComparisonTable` (printed values come from
 ``TABLES`` functions are wrapped by :func:`tuken.reproduce._rules.scored_tables`, which applies the
 classifications that belong to a group rather than to one function (simulated-cell rows,
 rows true by construction, rows known to sit on their boundary), so a notebook calling a function
-directly sees the same statuses as the scorecard.
+directly sees the same statuses as the scorecard; a call without arguments is also cached on disk
+(:func:`tuken.reproduce._rules.cached_table`, keyed by :func:`tuken.memo.source_hash`), so the
+chapter notebooks, the scorecard page and the tests compute each table once per package version.
 """
 from __future__ import annotations
 
