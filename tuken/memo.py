@@ -17,7 +17,7 @@ import os
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["source_hash", "cache_dir", "enabled", "reading", "refreshing", "read_json", "write_json"]
+__all__ = ["source_hash", "cache_dir", "enabled", "reading", "refreshing", "cached", "read_json", "write_json"]
 
 _ROOT = Path(__file__).resolve().parent
 _REFRESH = [False]
@@ -63,6 +63,42 @@ def refreshing():
         yield
     finally:
         _REFRESH[0] = before
+
+
+def cached(path: Path, compute, encode, decode, refresh: bool = False):
+    """``compute()``, or its result as an earlier call stored it at *path*.
+
+    Parameters
+    ----------
+    path : Path
+        The JSON file (under :func:`cache_dir`, its name holding :func:`source_hash`).
+    compute : callable
+        Computes the result when the file is absent, unreadable, or ``refresh`` is true.
+    encode, decode : callable
+        Result -> JSON-safe document, and back (``decode(encode(x))`` equal to ``x``).
+    refresh : bool
+        Compute again (inside :func:`refreshing`, so that cached parts are computed again too)
+        and rewrite the file.
+
+    Returns
+    -------
+    object
+        The result; nothing is read or written when the cache is not :func:`enabled`.
+    """
+    if refresh:
+        with refreshing():
+            return cached(path, compute, encode, decode)
+    if reading():
+        data = read_json(path)
+        if data is not None:
+            try:
+                return decode(data)
+            except (KeyError, TypeError, ValueError):
+                pass
+    value = compute()
+    if enabled():
+        write_json(path, encode(value))
+    return value
 
 
 def read_json(path: Path):

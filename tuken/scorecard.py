@@ -36,7 +36,7 @@ from .comparison import (  # noqa: F401  (the rows and their rules, re-exported)
     tolerance_cap,
     welch,
 )
-from .memo import cache_dir, enabled, read_json, reading, refreshing, source_hash, write_json
+from .memo import cache_dir, cached, source_hash
 from .plots.tables import scorecard_html
 from .reproduce import MODULES, all_tables
 
@@ -134,24 +134,8 @@ def collect_cached(refresh: bool = False) -> Scorecard:
 
     The cache file is :func:`cache_path` (keyed by :func:`~tuken.memo.source_hash`);
     ``refresh=True`` recomputes it (every table included) and rewrites it, and so does an
-    unreadable cache file.  With
-    ``TUKEN_NO_CACHE=1`` it is always recomputed and never written.  Each table of the collection
-    is itself cached (:func:`tuken.reproduce._rules.scored_tables`), so a collection after the
-    chapter notebooks reads most of its tables back.
+    unreadable cache file.  With ``TUKEN_NO_CACHE=1`` it is always recomputed and never written.
+    Each table of the collection is itself cached (:func:`tuken.reproduce._rules.cached_table`), so
+    a collection after the chapter notebooks reads most of its tables back.
     """
-    path = cache_path()
-    if reading() and not refresh:
-        data = read_json(path)
-        if data is not None:
-            try:
-                return Scorecard.from_json(data)
-            except (KeyError, TypeError):
-                pass
-    if refresh:
-        with refreshing():
-            card = Scorecard.collect()
-    else:
-        card = Scorecard.collect()
-    if enabled():
-        write_json(path, card.to_json())
-    return card
+    return cached(cache_path(), Scorecard.collect, Scorecard.to_json, Scorecard.from_json, refresh)

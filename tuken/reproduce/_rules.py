@@ -70,17 +70,7 @@ def cached_table(name: str, compute) -> ComparisonTable:
     once between them.  A table computed in another process is read back equal, row for row.
     """
     path = memo.cache_dir() / f"tables-{memo.source_hash()}" / f"{name}.json"
-    if memo.reading():
-        data = memo.read_json(path)
-        if data is not None:
-            try:
-                return ComparisonTable.from_json(data)
-            except (KeyError, TypeError):
-                pass
-    table = compute()
-    if memo.enabled():
-        memo.write_json(path, table.to_json())
-    return table
+    return memo.cached(path, compute, ComparisonTable.to_json, ComparisonTable.from_json)
 
 
 def scored_tables(tables: dict, namespace: dict) -> dict:
