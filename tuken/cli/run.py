@@ -162,6 +162,37 @@ def make_cell(args, cell_opts: dict, journal=None, strategy_opts=None):
                            journal=journal, speedup=cell_opts.get("speedup"))
 
 
+#: exit codes of ``python -m tuken run`` (README, "Reliability")
+EXIT_VALID, EXIT_ERROR, EXIT_USAGE, EXIT_INVALID, EXIT_UNSAFE = 0, 1, 2, 3, 4
+
+
+def safe_state_of(run) -> dict:
+    """How the cell was left: ``verified`` (rack closed, or the fuel cut verified; the dynamometer
+    stopped), ``how`` and ``notes``; the safe stop's outcome when there was one.
+
+    Parameters
+    ----------
+    run : tuken.run.CycleRun
+
+    Returns
+    -------
+    dict
+    """
+    ss = (run.cell_info or {}).get("safe_state")
+    if ss is None:
+        return {"verified": True, "how": "shutdown (STOP: rack closed, dynamometer stopped)", "notes": []}
+    how = ("rack closed" if ss.get("rack_closed") else
+           "fuel shutoff read back cut, torque at motoring" if ss.get("fuel_cut_verified") else "not verified")
+    return {**ss, "verified": bool(ss.get("verified")), "how": how}
+
+
+def unsafe_line(safe: dict) -> str:
+    """The first printed line of a run whose cell is not verified safe ('' otherwise)."""
+    if safe.get("verified"):
+        return ""
+    return "STOPPED, CELL NOT VERIFIED SAFE (exit 4): " + ("; ".join(safe.get("notes") or []) or "no safe state")
+
+
 def _main(args) -> int:
     from ..hardware.journal import RunRecord
     from ..run import run_cycle
@@ -176,7 +207,7 @@ def _main(args) -> int:
         rec = RunRecord(args.out, meta={"strategy": args.strategy, "seed": args.seed, "cell": args.cell,
                                         "cycle_s": len(cyc)})
     try:
-        journal = rec.journal_path if rec is not None else None
+        journal = rec.journal if rec is not None else None
         cell = make_cell(args, copts, journal, sopts)
         if cell is None and journal is not None:
             copts["journal"] = journal
@@ -188,30 +219,41 @@ def _main(args) -> int:
             with cell:
                 run = run_cycle(args.strategy, cell=cell, cycle=cyc, seed=args.seed, progress=progress,
                                 strategy_options=sopts, record=rec)
-        if rec is not None:
-            rec.finish(run.completed, run.abort_reason, run.stopped_at_s, verdict=run.verdict,
-                       stop_text=run.stop_text)
-    finally:
+    except BaseException as exc:
         if rec is not None and not rec.finished:
-            import sys
-            exc = sys.exc_info()[1]
-            rec.finish(False, f"run ended by {type(exc).__name__}: {exc}" if exc else "run not finished")
-    if args.out:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        d = run.save(args.out)
-        fig = run.plot()
-        fig.savefig(d / "run.png", dpi=110)
-        plt.close(fig)
+            rec.finish(False, f"run ended by {type(exc).__name__}: {exc}")
+        raise
+    safe = safe_state_of(run)
+    loud = unsafe_line(safe)
+    code = EXIT_UNSAFE if loud else (EXIT_VALID if run.valid else EXIT_INVALID)
+    missing = []
+    if rec is not None:
+        missing = rec.write_outputs(run, safe)
+        rec.finish(run.completed and not missing, run.abort_reason if not missing else
+                   (run.abort_reason + "; " if run.abort_reason else "") + "outputs not written: "
+                   + "; ".join(missing),
+                   run.stopped_at_s, verdict=run.verdict, stop_text=run.stop_text,
+                   cell_verified_safe=safe["verified"], safe_state=safe, exit_code=code if not missing
+                   else max(code, EXIT_INVALID), missing=missing)
+        if missing and code == EXIT_VALID:
+            code = EXIT_INVALID
     if args.json:
         out = run.as_dict()
         out["prefilter_rad_s"] = args.prefilter
-        print(json.dumps(out, indent=2))
+        out = {"cell_verified_safe": safe["verified"], "safe_state": safe, **out}
+        if loud:
+            import sys
+            print(loud, file=sys.stderr)
+        print(json.dumps(out, indent=2, default=str))
     else:
+        if loud:
+            print(loud)
         print(run.to_text())
         t = run.timings
         print(f"time: preparation {t.get('prepare', 0):.1f} s, cycle {t.get('cycle', 0):.1f} s")
         if args.out:
-            print(f"run written to {args.out}")
-    return 0 if run.valid else 3
+            if missing:
+                print(f"outputs NOT complete in {args.out}: " + "; ".join(missing))
+            else:
+                print(f"run written to {args.out}")
+    return code

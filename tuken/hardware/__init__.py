@@ -7,6 +7,7 @@
 * :class:`SerialActuator`, :class:`SimulatedActuator` and the command set (:mod:`.actuator`);
 * :class:`DAQ`, :class:`SimulatedDAQ` (:mod:`.daq`);
 * :class:`ActuatorEmulator`, :class:`Faults` (:mod:`.emulator`);
+* :class:`FuelShutoff`, :class:`SimulatedFuelShutoff`: the second shutdown channel (:mod:`.shutoff`);
 * :class:`Journal`, :func:`read_journal`, :func:`journal_samples` (:mod:`.journal`);
 * :class:`SafetyLimits`, the watchdog, the signal guard and the trips (:mod:`.safety`; the trip
   classes are defined in :mod:`tuken.cell`).
@@ -28,7 +29,16 @@ from .actuator import (
 from .cell import IDLE_RPM, Measurement, RealTimeClock, SimulatedClock, StepTestRecord, TestCell
 from .daq import DAQ, SimulatedDAQ
 from .emulator import ActuatorEmulator, Faults
-from .journal import Journal, RunRecord, check_out_dir, journal_samples, read_journal, read_run_record
+from .journal import (
+                       Journal,
+                       RunRecord,
+                       StopRecord,
+                       check_out_dir,
+                       journal_samples,
+                       read_journal,
+                       read_run_record,
+                       read_stop_record,
+)
 from .safety import (
                        ActuatorTrip,
                        ControlLoopAbort,
@@ -36,6 +46,7 @@ from .safety import (
                        HangWatchdog,
                        LimitSwitchTrip,
                        MeasurementTrip,
+                       RecordTrip,
                        RunInterrupted,
                        SafetyLimits,
                        SafetyStop,
@@ -43,6 +54,7 @@ from .safety import (
                        check_measurement,
                        stop_on_signals,
 )
+from .shutoff import FuelShutoff, SimulatedFuelShutoff
 from .simulated import SimulatedTestCell, emulated_test_cell
 
 __all__ = [
@@ -51,8 +63,8 @@ __all__ = [
     "SerialActuator", "SimulatedActuator", "format_move", "parse_command",
     "IDLE_RPM", "Measurement", "RealTimeClock", "SimulatedClock", "StepTestRecord", "TestCell",
     "DAQ", "SimulatedDAQ", "ActuatorEmulator", "Faults", "Journal", "journal_samples", "read_journal", "RunRecord",
-    "check_out_dir", "read_run_record",
+    "check_out_dir", "read_run_record", "StopRecord", "read_stop_record",
     "ActuatorTrip", "ControlLoopAbort", "EngineDoesNotFire", "HangWatchdog", "LimitSwitchTrip", "MeasurementTrip",
-    "RunInterrupted", "SafetyLimits", "SafetyStop", "WatchdogTrip", "check_measurement", "stop_on_signals",
-    "SimulatedTestCell", "emulated_test_cell",
+    "RecordTrip", "RunInterrupted", "SafetyLimits", "SafetyStop", "WatchdogTrip", "check_measurement", "stop_on_signals",
+    "SimulatedTestCell", "emulated_test_cell", "FuelShutoff", "SimulatedFuelShutoff",
 ]

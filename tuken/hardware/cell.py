@@ -41,6 +41,7 @@ from .safety import (
     ControlLoopAbort,
     HangWatchdog,
     MeasurementTrip,
+    RecordTrip,
     SafetyLimits,
     SafetyStop,
     WatchdogTrip,
@@ -64,17 +65,20 @@ class TestCell(CellProcedures, SafeState):
         commands until the held sum exceeds 5; nothing is lost).
     hang_timeout_s : wall-clock watchdog for a hung loop (None: off).
     check_position : verify that commanded moves happened (lost/stuck detection).
+    shutoff : a :class:`~tuken.hardware.shutoff.FuelShutoff` (the second shutdown channel, a DAQ
+        digital output independent of the actuator line) or None.
     """
 
     __test__ = False   # not a pytest class
 
     def __init__(self, daq: DAQ, actuator: Actuator, clock, journal=None, limits: SafetyLimits | None = None,
                  small_command_policy: str = "send", hang_timeout_s: float | None = None,
-                 check_position: bool = True, lock=None, v_zero: float = 4.40):
+                 check_position: bool = True, lock=None, v_zero: float = 4.40, shutoff=None):
         if small_command_policy not in ("send", "zero", "accumulate"):
             raise ValueError(f"small_command_policy must be 'send', 'zero' or 'accumulate', "
                              f"got {small_command_policy!r}")
         self.daq, self.actuator, self.clock = daq, actuator, clock
+        self.shutoff = shutoff
         if journal is not None and not isinstance(journal, Journal):
             journal = Journal(journal)
         self.journal = journal
@@ -277,6 +281,8 @@ class TestCell(CellProcedures, SafeState):
             For a position outside the limit-switch band.
         ActuatorTrip
             When the position shows lost commands or a stuck actuator.
+        RecordTrip
+            When the journal (or the run's record) cannot be written: a full disk.
         """
         self._check_tripped()
         try:
@@ -287,6 +293,9 @@ class TestCell(CellProcedures, SafeState):
         self.last = m
         if self.journal is not None:
             self.journal.sample(m.time_s, m.speed_rpm, m.torque_ftlb, m.actuator_volts)
+            if self.journal.error is not None and self.tripped is None and not self._in_safe_stop:
+                self.safe_stop(f"record: cannot write {self.journal.error} (the stop is recorded in the "
+                               f"reserved stop record)", RecordTrip)
         if not self._in_safe_stop:
             bad = check_measurement(m.speed_rpm, m.torque_ftlb, m.actuator_volts, self.limits)
             if bad is not None:
@@ -448,7 +457,13 @@ class TestCell(CellProcedures, SafeState):
         Returns
         -------
         dict
-            ``cell``, ``actuator`` and ``daq`` class names and the ``small_command_policy``.
+            ``cell``, ``actuator`` and ``daq`` class names, the ``small_command_policy``, the
+            ``fuel_shutoff`` and, after a safe stop, its outcome (``safe_state``: ``verified``,
+            ``rack_closed``, ``fuel_cut``, ``fuel_cut_verified``, ``dyno_stopped``, ``notes``).
         """
-        return {"cell": type(self).__name__, "actuator": type(self.actuator).__name__,
-                "daq": type(self.daq).__name__, "small_command_policy": self.small_command_policy}
+        d = {"cell": type(self).__name__, "actuator": type(self.actuator).__name__,
+             "daq": type(self.daq).__name__, "small_command_policy": self.small_command_policy,
+             "fuel_shutoff": None if self.shutoff is None else self.shutoff.describe()}
+        if self.safe_state is not None:
+            d["safe_state"] = {k: v for k, v in self.safe_state.items() if k != "steps"}
+        return d

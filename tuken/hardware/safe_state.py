@@ -82,9 +82,10 @@ class SafeState:
             pass
         steps: list = []
         dyno = {"ok": False}
+        fuel = {"used": False, "cut": None, "torque_ftlb": None, "motoring": False, "error": ""}
         closed, pos_v = False, None
         try:
-            closed, pos_v = self._close_rack(timeout_s, steps, dyno)
+            closed, pos_v = self._close_rack(timeout_s, steps, dyno, fuel)
         finally:
             if not dyno["ok"]:
                 self._stop_dyno(steps, dyno)
@@ -93,13 +94,37 @@ class SafeState:
                 notes.append("closing the rack failed: position "
                              + (f"{pos_v:.2f} V, not above {self.RACK_CLOSED_V} V" if pos_v is not None
                                 else "could not be read") + f" within {timeout_s:.0f} s")
+            fuel_ok = bool(fuel["used"] and fuel["cut"] and fuel["motoring"])
+            if fuel["used"]:
+                if not fuel["cut"]:
+                    notes.append("fuel shutoff: the line does not read back cut"
+                                 + (f" ({fuel['error']})" if fuel["error"] else ""))
+                elif not fuel["motoring"]:
+                    tq = fuel["torque_ftlb"]
+                    notes.append("fuel shutoff: the line reads cut but the torque did not fall to motoring ("
+                                 + (f"{tq:.1f} ft-lb" if tq is not None else "not read")
+                                 + f", limit {self.limits.fuel_cut_torque_ftlb:g} ft-lb)")
+            elif not closed:
+                notes.append("no fuel shutoff on this cell")
             if not dyno["ok"]:
                 notes.append("stopping the dynamometer failed")
-            self.safe_state = {"rack_closed": bool(closed), "rack_position_v": pos_v, "dyno_stopped": dyno["ok"],
+            verified = bool((closed or fuel_ok) and dyno["ok"])
+            self.safe_state = {"verified": verified, "rack_closed": bool(closed), "rack_position_v": pos_v,
+                               "fuel_cut": fuel["used"] and bool(fuel["cut"]), "fuel_cut_verified": fuel_ok,
+                               "fuel_cut_torque_ftlb": fuel["torque_ftlb"], "dyno_stopped": dyno["ok"],
                                "steps": steps, "notes": notes}
             try:
-                self._event("safe_state", rack_closed=bool(closed), rack_position_v=pos_v,
-                            dyno_stopped=dyno["ok"], notes=notes)
+                self._event("safe_state", verified=verified, rack_closed=bool(closed), rack_position_v=pos_v,
+                            fuel_cut=self.safe_state["fuel_cut"], fuel_cut_verified=fuel_ok,
+                            fuel_cut_torque_ftlb=fuel["torque_ftlb"], dyno_stopped=dyno["ok"], notes=notes)
+                if not verified:
+                    self._event("unsafe", reason="stopped, cell not verified safe: " + "; ".join(notes))
+                if self.journal is not None and not self.journal.closed:
+                    self.journal.sync()
+                    res = getattr(self.journal, "reserve", None)
+                    if res is not None:     # the stop, also in the space reserved before the run
+                        res.store(trip={"reason": reason, "kind": exc_class.__name__, "t": self.clock.now()},
+                                  safe_state={k: v for k, v in self.safe_state.items() if k != "steps"})
             except Exception:
                 pass
             self._in_safe_stop = False
@@ -125,7 +150,36 @@ class SafeState:
             self.speed_reference_rpm = 0.0
         dyno["ok"] = self._safe_step(steps, "dynamometer reference 0", 1, stop) or dyno["ok"]
 
-    def _close_rack(self, timeout_s: float, steps: list, dyno: dict):
+    def _cut_fuel(self, steps: list, fuel: dict, why: str) -> None:
+        """Cut the fuel on the shutoff line and read the line back (the torque is checked by the caller)."""
+        sh = getattr(self, "shutoff", None)
+        if sh is None or fuel["used"]:
+            return
+        fuel["used"] = True
+        fuel["t_cut"] = self.clock.now()
+        fuel["t_low"] = None
+        ok = self._safe_step(steps, f"fuel shutoff ({why})", 1, sh.cut)
+        try:
+            fuel["cut"] = bool(sh.read_back())
+        except Exception as exc:
+            fuel["cut"] = False
+            fuel["error"] = f"read-back failed: {type(exc).__name__}: {exc}"
+        if not ok and not fuel["error"]:
+            fuel["error"] = steps[-1]["error"]
+        steps.append({"step": "fuel shutoff read-back", "attempt": 1, "ok": fuel["cut"],
+                      "error": "" if fuel["cut"] else (fuel["error"] or "the line reads not cut")})
+        try:
+            self._event("fuel_shutoff", reason=why, line_cut=fuel["cut"])
+        except Exception:
+            pass
+
+    #: the rack must start closing within this cell time after the close command, or the fuel is cut (s)
+    RACK_NOT_CLOSING_S = 1.5
+    #: cell time within which the torque must fall to motoring after a fuel cut (s), and how long it
+    #: must stay there (s)
+    FUEL_CUT_VERIFY_S = (10.0, 0.5)
+
+    def _close_rack(self, timeout_s: float, steps: list, dyno: dict, fuel: dict):
         """The stop/close sequence with read-back and back-off; returns ``(closed, position_v)``.
 
         A new stop/close pair is sent when the back-off has expired and the rack has not
@@ -133,14 +187,25 @@ class SafeState:
         close: the slew takes seconds).  While the rack keeps closing the deadline moves on
         (up to twice ``timeout_s``); once the cell's time is up the position is still read
         for :attr:`SAFE_STOP_MIN_WALL_S` of wall time, for an actuator-side watchdog.
+
+        With a fuel shutoff (``self.shutoff``) the dynamometer holds its speed until the
+        rack is verified closed or the fuel cut is verified (the torque falling to motoring
+        is the evidence, and it needs the speed held), and the fuel is cut when the serial
+        line fails (dead port or drive) or the rack has not started closing
+        :attr:`RACK_NOT_CLOSING_S` after the close command; without one the dynamometer is
+        stopped with the first pair, as before.
         """
         act = self.actuator
+        has_shutoff = getattr(self, "shutoff", None) is not None
         t0 = self.clock.now()
         t_end, t_cap = t0 + timeout_s, t0 + 2.0 * timeout_s
         backoff, cap = self.SAFE_STOP_BACKOFF_S
         attempt, next_try, pos_at_try = 0, t0, None
         closed, pos_v = False, None
         ref_t, ref_pos = t0, None
+        pos_first = None
+        verify_s, hold_s = self.FUEL_CUT_VERIFY_S
+        lim = self.limits.fuel_cut_torque_ftlb
         wall_end = time.monotonic() + self.SAFE_STOP_MIN_WALL_S
         while True:
             now = self.clock.now()
@@ -150,24 +215,55 @@ class SafeState:
                 else:
                     attempt += 1
                     pos_at_try = pos_v
+                    n0 = len(steps)
                     self._safe_step(steps, "actuator stop (@)", attempt, act.stop)
                     self._safe_step(steps, "rack close (M-5)", attempt, lambda: act.slew(-1))
+                    if has_shutoff and any(not st["ok"] and st["error"].startswith("ActuatorLinkError")
+                                           for st in steps[n0:]):
+                        self._cut_fuel(steps, fuel, "the actuator's serial line failed")
                     backoff = min(2.0 * backoff, cap) if attempt > 1 else backoff
-                    if not dyno["ok"]:
+                    if not dyno["ok"] and not has_shutoff:
                         self._stop_dyno(steps, dyno)
                 next_try = now + backoff
+            tq = None
             try:
                 vs, vt, va = self.daq.read_volts()
                 pos_v = float(va)
+                tq = torque_from_volts(vt)
                 if self.journal is not None and not self.journal.closed:
-                    self.journal.sample(self.clock.now(), speed_from_volts(vs), torque_from_volts(vt), va)
+                    self.journal.sample(self.clock.now(), speed_from_volts(vs), tq, va)
             except Exception as exc:
                 if not steps or steps[-1]["step"] != "rack position read-back":
                     steps.append({"step": "rack position read-back", "attempt": attempt, "ok": False,
                                   "error": f"{type(exc).__name__}: {exc}"})
+                if has_shutoff:
+                    self._cut_fuel(steps, fuel, "the rack position cannot be read")
             if pos_v is not None and pos_v > self.RACK_CLOSED_V:
                 closed = True
                 break
+            if has_shutoff and not fuel["used"]:
+                if pos_first is None and pos_v is not None:
+                    pos_first = pos_v
+                if now - t0 >= self.RACK_NOT_CLOSING_S and (pos_first is None or pos_v is None
+                                                            or pos_v < pos_first + 0.01):
+                    at = "unread" if pos_v is None else f"{pos_v:.2f} V"
+                    self._cut_fuel(steps, fuel, f"the rack has not started closing ({at})")
+            if fuel["used"] and fuel.get("t_cut") is not None:
+                if tq is not None and tq == tq:
+                    fuel["torque_ftlb"] = tq
+                    if tq <= lim:
+                        fuel["t_low"] = now if fuel["t_low"] is None else fuel["t_low"]
+                    else:
+                        fuel["t_low"] = None
+                if fuel["t_low"] is not None and now - fuel["t_low"] >= hold_s and fuel["cut"] \
+                        and not fuel["motoring"]:
+                    fuel["motoring"] = True     # the fuel cut is verified: the engine is motored;
+                    if not dyno["ok"]:          # the dynamometer may stop; the rack is still watched
+                        self._stop_dyno(steps, dyno)    # for the wall-clock minimum (the drive's
+                    t_end = min(t_end, now)             # own watchdog may close it)
+                if now - fuel["t_cut"] >= verify_s and fuel["t_low"] is None:
+                    if not dyno["ok"]:
+                        self._stop_dyno(steps, dyno)
             if pos_v is not None and now - ref_t >= 0.5:
                 if ref_pos is not None and pos_v > ref_pos + 0.005:      # still closing
                     t_end = min(max(t_end, now + 1.0), t_cap)
@@ -179,5 +275,7 @@ class SafeState:
                 self.clock.advance_to(now + 0.1)
                 continue
             self.clock.advance_to(now + 0.02)
+        if not dyno["ok"]:
+            self._stop_dyno(steps, dyno)
         self._safe_step(steps, "actuator stop after closing (@)", attempt + 1, act.stop)
         return closed, pos_v

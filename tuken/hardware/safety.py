@@ -29,14 +29,19 @@ from tuken.cell import (
     WatchdogTrip,
 )
 
-__all__ = ["SafetyStop", "LimitSwitchTrip", "MeasurementTrip", "ActuatorTrip", "WatchdogTrip", "ControlLoopAbort",
+__all__ = ["RecordTrip", "SafetyStop", "LimitSwitchTrip", "MeasurementTrip", "ActuatorTrip", "WatchdogTrip", "ControlLoopAbort",
            "EngineDoesNotFire", "SafetyLimits", "check_measurement", "HangWatchdog", "RunInterrupted",
            "stop_on_signals"]
 
 
+class RecordTrip(SafetyStop):
+    """The run's record cannot be written (a full disk, a file-size limit, a lost directory):
+    the reason names the file."""
+
+
 @contextlib.contextmanager
-def stop_on_signals(signals=("SIGINT", "SIGTERM")):
-    """Turn SIGINT/SIGTERM into :class:`~tuken.cell.RunInterrupted` for the duration of a run.
+def stop_on_signals(signals=("SIGINT", "SIGTERM", "SIGHUP")):
+    """Turn SIGINT/SIGTERM/SIGHUP (a closed terminal) into :class:`~tuken.cell.RunInterrupted` for the duration of a run.
 
     Installed only in the main thread of a process that is not a multiprocessing worker
     (Python cannot elsewhere; a worker is ended by its parent with SIGTERM); the previous
@@ -109,6 +114,7 @@ class SafetyLimits:
     position_tolerance_steps: float = 8.0
     position_settle_s: float = 0.4
     max_missed_deadlines: int = 3
+    fuel_cut_torque_ftlb: float = -10.0
 
     def __post_init__(self):
         if not (self.limit_low_v < self.command_low_v < self.command_high_v < self.limit_high_v):

@@ -15,6 +15,7 @@ from .cell import SimulatedClock, TestCell
 from .daq import SimulatedDAQ
 from .emulator import ActuatorEmulator, Faults
 from .safety import SafetyLimits
+from .shutoff import SimulatedFuelShutoff
 
 __all__ = ["SimulatedTestCell", "emulated_test_cell", "default_cell"]
 
@@ -86,6 +87,7 @@ class SimulatedTestCell(TestCell):
         clock = SimulatedClock(self.plant, speedup=speedup)
         act = SimulatedActuator(self.plant, max_rate_hz=lim.max_command_rate_hz, rate_tolerance_s=lim.rate_tolerance_s)
         kw.setdefault("check_position", loss == 0.0)
+        kw.setdefault("shutoff", SimulatedFuelShutoff(self.plant))
         super().__init__(SimulatedDAQ(self.plant), act, clock, journal=journal, limits=lim,
                          v_zero=self.plant.params.act_v_zero, **kw)
         self.seed = seed
@@ -107,6 +109,7 @@ class SimulatedTestCell(TestCell):
 
 class _EmulatedCell(TestCell):
     def __init__(self, plant, emulator, actuator, clock, lock, **kw):
+        kw.setdefault("shutoff", SimulatedFuelShutoff(plant, lock))
         super().__init__(SimulatedDAQ(plant, lock), actuator, clock, lock=lock, v_zero=plant.params.act_v_zero, **kw)
         self.plant = plant
         self.emulator = emulator
