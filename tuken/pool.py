@@ -18,42 +18,84 @@ never raised, so one bad task does not stop a campaign.
 """
 from __future__ import annotations
 
+import asyncio
 import concurrent.futures as cf
 import multiprocessing as mp
 import os
 import threading
+import time
 import traceback
 from collections import deque
 from multiprocessing.connection import wait as _wait
 
-__all__ = ["LocalPool", "WorkerDied", "TaskError", "stream", "as_executor"]
+__all__ = ["LocalPool", "WorkerDied", "WorkerLost", "SchedulerLost", "TaskError", "stream", "as_executor",
+           "LOST_AFTER_S", "HEARTBEAT_S", "TASK_LOST_ERRORS"]
+
+#: a worker that reports no progress for this long (s) is declared lost (its task fails)
+LOST_AFTER_S = 30.0
+#: each local worker reports progress (a heartbeat over its pipe) this often while it runs a task (s)
+HEARTBEAT_S = 1.0
 
 
 class WorkerDied(RuntimeError):
     """The worker process running a task died before returning its result."""
 
 
+class WorkerLost(RuntimeError):
+    """The worker running a task made no progress for :data:`LOST_AFTER_S` (stopped, hung, or
+    no worker left on the cluster)."""
+
+
+class SchedulerLost(RuntimeError):
+    """The Dask scheduler went away: the tasks it held are lost."""
+
+
+#: errors of a task that mean the task was lost, not that it failed on its own: a study or a
+#: campaign with such a task ends with a non-zero exit and a resume hint
+TASK_LOST_ERRORS = (WorkerDied, WorkerLost, SchedulerLost)
+
+
 class TaskError(RuntimeError):
     """A task raised an exception that could not be sent back as it was (the text is kept)."""
 
 
-def _worker(conn) -> None:
+def _worker(conn, beat_s: float = HEARTBEAT_S) -> None:
+    send_lock = threading.Lock()
+    busy = threading.Event()
+    stop = threading.Event()
+
+    def send(msg):
+        with send_lock:
+            conn.send(msg)
+
+    def heartbeat():          # progress report: a stopped or dead process sends none
+        while not stop.wait(beat_s):
+            if busy.is_set():
+                try:
+                    send(("beat",))
+                except (OSError, ValueError):
+                    return
+    threading.Thread(target=heartbeat, name="tuken-pool-heartbeat", daemon=True).start()
     while True:
         try:
             msg = conn.recv()
         except (EOFError, OSError):
+            stop.set()
             return
         if msg is None:
+            stop.set()
             return
         fn, args, kwargs = msg
+        busy.set()
         try:
             out = (True, fn(*args, **kwargs))
         except BaseException as exc:      # sent back to the caller as the task's error
             out = (False, exc, traceback.format_exc())
+        busy.clear()
         try:
-            conn.send(out)
+            send(out)
         except Exception as exc:          # unpicklable result or exception
-            conn.send((False, TaskError(f"{type(exc).__name__}: {exc}"), ""))
+            send((False, TaskError(f"{type(exc).__name__}: {exc}"), ""))
 
 
 class LocalPool(cf.Executor):
@@ -66,12 +108,22 @@ class LocalPool(cf.Executor):
     context : str, optional
         Start method (default ``"fork"`` where available, so that the workers inherit the
         parent's state, as :mod:`multiprocessing`'s pool did here before).
+    lost_after_s : float
+        A worker running a task sends a heartbeat every :data:`HEARTBEAT_S`; one silent for
+        this long (s; stopped with SIGSTOP, hung in compiled code, swapped out) is declared
+        lost: it is killed, its task fails with :class:`WorkerLost` and a fresh worker takes
+        its place.
     """
 
-    def __init__(self, workers: int | None = None, context: str | None = None):
+    def __init__(self, workers: int | None = None, context: str | None = None,
+                 lost_after_s: float = LOST_AFTER_S):
         n = (os.cpu_count() or 1) if workers is None else int(workers)
         if n < 1:
             raise ValueError(f"workers must be at least 1, got {workers!r}")
+        if not lost_after_s > HEARTBEAT_S:
+            raise ValueError(f"lost_after_s must exceed the heartbeat period {HEARTBEAT_S:g} s, "
+                             f"got {lost_after_s!r}")
+        self.lost_after_s = float(lost_after_s)
         if context is None:
             context = "fork" if "fork" in mp.get_all_start_methods() else None
         self._ctx = mp.get_context(context)
@@ -92,18 +144,18 @@ class LocalPool(cf.Executor):
         p = self._ctx.Process(target=_worker, args=(child,), daemon=True)
         p.start()
         child.close()
-        self._procs[parent] = [p, None]
+        self._procs[parent] = [p, None, time.monotonic()]
 
     @property
     def pids(self) -> list[int]:
         """Process ids of the current workers (a test kills one to show the pool survives)."""
         with self._lock:
-            return [p.pid for p, _ in self._procs.values()]
+            return [p.pid for p, _, _ in self._procs.values()]
 
     def busy_pids(self) -> list[int]:
         """Process ids of the workers that are running a task now."""
         with self._lock:
-            return [p.pid for p, fut in self._procs.values() if fut is not None]
+            return [p.pid for p, fut, _ in self._procs.values() if fut is not None]
 
     # ---- the Executor interface
     def submit(self, fn, /, *args, **kwargs) -> cf.Future:
@@ -125,7 +177,7 @@ class LocalPool(cf.Executor):
             if cancel_futures:         # and stop the running tasks: their futures fail
                 while self._pending:
                     self._pending.popleft()[0].cancel()
-                for proc, fut in self._procs.values():
+                for proc, fut, _ in self._procs.values():
                     if fut is not None:
                         proc.terminate()
         self._wake_w.send(b"")
@@ -147,13 +199,28 @@ class LocalPool(cf.Executor):
                             fut.set_exception(exc)
                             continue
                         slot[1] = fut
+                        slot[2] = time.monotonic()
                 idle = all(s[1] is None for s in self._procs.values())
                 if self._shutdown and idle and not self._pending:
                     break
                 conns = list(self._procs)
                 sentinels = {slot[0].sentinel: conn for conn, slot in self._procs.items()}
-            ready = _wait(conns + list(sentinels) + [self._wake_r])
+            ready = _wait(conns + list(sentinels) + [self._wake_r], timeout=min(1.0, self.lost_after_s / 4))
             with self._lock:
+                now = time.monotonic()
+                for conn, (proc, fut, seen) in list(self._procs.items()):
+                    if fut is not None and now - seen > self.lost_after_s and conn not in ready:
+                        proc.kill()            # stopped or hung: no progress for lost_after_s
+                        proc.join(timeout=5.0)
+                        del self._procs[conn]
+                        conn.close()
+                        if not fut.done():
+                            fut.set_exception(WorkerLost(
+                                f"worker process {proc.pid} made no progress for {self.lost_after_s:g} s "
+                                f"(stopped or hung); declared lost and killed"))
+                        if not self._shutdown:
+                            self._spawn()
+
                 for r in ready:
                     if r is self._wake_r:
                         while self._wake_r.poll():
@@ -162,13 +229,16 @@ class LocalPool(cf.Executor):
                     conn = r if r in self._procs else sentinels.get(r)
                     if conn is None or conn not in self._procs:
                         continue
-                    proc, fut = self._procs[conn]
+                    proc, fut, _ = self._procs[conn]
                     msg = None
                     if r is conn:
                         try:
                             msg = conn.recv()
                         except (EOFError, OSError):
                             msg = None
+                    if msg is not None and msg[0] == "beat":
+                        self._procs[conn][2] = time.monotonic()
+                        continue
                     if msg is not None:
                         self._procs[conn][1] = None
                         if fut is not None:
@@ -186,12 +256,12 @@ class LocalPool(cf.Executor):
                             f"worker process {proc.pid} died (exit code {proc.exitcode}) while running the task"))
                     if not self._shutdown:
                         self._spawn()
-        for conn, (proc, _) in list(self._procs.items()):
+        for conn, (proc, _, _) in list(self._procs.items()):
             try:
                 conn.send(None)
             except OSError:
                 pass
-        for conn, (proc, _) in list(self._procs.items()):
+        for conn, (proc, _, _) in list(self._procs.items()):
             proc.join(timeout=5.0)
             if proc.is_alive():
                 proc.terminate()
@@ -211,16 +281,34 @@ def as_executor(executor):
                     f"got {type(executor).__name__}")
 
 
+def _cluster_state(executor) -> str:
+    """'' when a Dask client's cluster can run tasks; else why not ('scheduler', 'workers')."""
+    status = getattr(executor, "status", None)
+    if status is None or not hasattr(executor, "scheduler_info"):
+        return ""
+    if status != "running":
+        return "scheduler"
+    try:
+        info = executor.scheduler_info()
+    except Exception:
+        return "scheduler"
+    return "" if info.get("workers") else "workers"
+
+
 def stream(fn, jobs, executor=None, workers: int | None = None, progress: bool | None = None,
-           desc: str = "tasks", unit: str = "task"):
+           desc: str = "tasks", unit: str = "task", lost_after_s: float = LOST_AFTER_S):
     """Run ``fn(job)`` for every job and yield ``(index, result, error)`` as they finish.
 
     ``executor``: None (a :class:`LocalPool` of ``workers`` processes, or in-process when
     ``workers == 1``), any :class:`concurrent.futures.Executor`, or a Dask
     ``distributed.Client``.  ``error`` is None, or the exception of a failed task (a
-    :class:`WorkerDied` for a dead local worker; Dask's ``KilledWorker`` when a task
-    killed its workers too often) -- failed tasks never stop the stream.  A tqdm bar
-    counts finished tasks unless ``progress`` is False (None: on unless TQDM_DISABLE is set).
+    :class:`WorkerDied` for a dead local worker, :class:`WorkerLost` for one that made no
+    progress for ``lost_after_s`` seconds; Dask's ``KilledWorker`` when a task killed its
+    workers too often) -- failed tasks never stop the stream.  It cannot hang: on a Dask
+    cluster that has had no worker for ``lost_after_s`` seconds the tasks left fail with
+    :class:`WorkerLost`, and when the scheduler goes away (or a task is cancelled) with
+    :class:`SchedulerLost`.  A tqdm bar counts finished tasks unless ``progress`` is False
+    (None: on unless TQDM_DISABLE is set).
     """
     jobs = list(jobs)
     if progress is None:
@@ -241,18 +329,57 @@ def stream(fn, jobs, executor=None, workers: int | None = None, progress: bool |
                 yield i, res, err
             return
         own = executor is None
-        ex = LocalPool(min(int(workers or os.cpu_count() or 1), len(jobs))) if own else as_executor(executor)
+        client = executor if hasattr(executor, "scheduler_info") else None
+        ex = (LocalPool(min(int(workers or os.cpu_count() or 1), len(jobs)), lost_after_s=lost_after_s) if own
+              else as_executor(executor))
         try:
-            futs = {ex.submit(fn, job): i for i, job in enumerate(jobs)}
-            for fut in cf.as_completed(futs):
-                i = futs[fut]
+            futs = {}
+            for i, job in enumerate(jobs):
                 try:
-                    res, err = fut.result(), None
-                except Exception as exc:
-                    res, err = None, exc
-                if bar is not None:
-                    bar.update(1)
-                yield i, res, err
+                    futs[ex.submit(fn, job)] = i
+                except Exception as exc:         # the scheduler is gone before the task was sent
+                    if bar is not None:
+                        bar.update(1)
+                    yield i, None, SchedulerLost(f"task not submitted: {type(exc).__name__}: {exc}")
+            pending = set(futs)
+            no_workers_since = None
+            while pending:
+                done, pending = cf.wait(pending, timeout=1.0, return_when=cf.FIRST_COMPLETED)
+                for fut in done:
+                    i = futs[fut]
+                    try:
+                        res, err = fut.result(), None
+                    except (Exception, asyncio.CancelledError) as exc:   # CancelledError: a lost scheduler
+                        res = None
+                        err = exc if not isinstance(exc, (asyncio.CancelledError, cf.CancelledError)) else \
+                            SchedulerLost(f"task cancelled ({type(exc).__name__}): the scheduler was lost")
+                    if bar is not None:
+                        bar.update(1)
+                    yield i, res, err
+                if not pending or client is None:
+                    continue
+                why = _cluster_state(client)
+                now = time.monotonic()
+                if not why:
+                    no_workers_since = None
+                    continue
+                no_workers_since = now if no_workers_since is None else no_workers_since
+                if now - no_workers_since < lost_after_s:
+                    continue
+                if why == "workers":
+                    err_cls, text = WorkerLost, f"no Dask worker for {lost_after_s:g} s"
+                else:
+                    err_cls, text = SchedulerLost, (f"the Dask scheduler was lost (client {client.status} for "
+                                                    f"{lost_after_s:g} s)")
+                for fut in sorted(pending, key=futs.get):
+                    try:
+                        fut.cancel()
+                    except Exception:
+                        pass
+                    if bar is not None:
+                        bar.update(1)
+                    yield futs[fut], None, err_cls(f"{text}: task lost")
+                pending = set()
         finally:
             if own:
                 ex.shutdown(wait=True, cancel_futures=True)

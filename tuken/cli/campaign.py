@@ -106,13 +106,21 @@ def _main(args) -> int:
         fig = a.plot()
         fig.savefig(d / f"campaign_{a.strategy}.png", dpi=110)
         plt.close(fig)
+    failed = [(c.strategy, seed, why) for c in (a, b) if c is not None for seed, why in c.failed]
+    code = 0
+    if failed:
+        import sys
+        s0, seed0, why0 = failed[0]
+        print(f"error: {len(failed)} of {a.n + (b.n if b else 0)} runs failed (first: {s0} seed {seed0}: {why0}); "
+              f"the campaign is incomplete -- resume: run the same command again", file=sys.stderr)
+        code = EXIT_TASKS_FAILED
     if args.json:
         out = {"campaign": a.as_dict()}
         if b is not None:
             out["compare"] = b.as_dict()
             out["t_tests"] = [dict(r.__dict__) for r in rows]
         print(json.dumps(out, indent=2))
-        return 0
+        return code
     print(a.table())
     for r in a.runs:
         print(f"  seed {r.seed}: {r.verdict}" + ("" if r.valid else f" ({'; '.join(r.reasons[:2])})"))
@@ -126,4 +134,8 @@ def _main(args) -> int:
             sig = f"significant, closer to ideal: {r.closer_to_ideal}" if r.significant else "not significant"
             print(f"  {r.quantity:<7}{r.statistic:<4} a={r.mean_a:9.4g} b={r.mean_b:9.4g} "
                   f"t={r.t:6.2f} p={r.p_value:.3f}  {sig}")
-    return 0
+    return code
+
+
+#: exit code of a campaign in which some runs failed (a dead, stopped or lost worker; an error)
+EXIT_TASKS_FAILED = 5

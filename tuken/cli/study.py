@@ -11,6 +11,7 @@ Every argument is checked before any run; a bad one gives a one-line error namin
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from ..strategies import STRATEGY_NAMES
@@ -41,6 +42,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="run on a Dask cluster (e.g. tcp://host:8786; needs pip install tuken[cluster])")
     p.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
                    help="seconds to wait for the --scheduler to answer (default 10)")
+    p.add_argument("--lost-after", type=float, default=None, metavar="S",
+                   help="declare a worker lost when it reports no progress for S seconds (default 30; local "
+                        "workers report every second); its cycle fails and the study exits 5")
     p.add_argument("--out", metavar="DIR", required=True, help="directory of study.csv, study.json, study.png")
     p.add_argument("--no-plot", action="store_true", help="do not write study.png")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -121,11 +125,22 @@ def main(args) -> int:
         return _fail(f"--sample must be at least 1, got {args.sample}")
     if args.sample is not None and not args.vary:
         return _fail("--sample needs --vary ranges NAME=LO:HI")
+    if args.lost_after is not None and not (math.isfinite(args.lost_after) and 1 < args.lost_after <= 86400):
+        return _fail(f"--lost-after must lie in 1..86400 s (more than the 1-s heartbeat), got {args.lost_after:g}")
     if args.duration is not None and not 60 <= args.duration <= 1199:
         return _fail(f"--duration must lie in 60..1199 s, got {args.duration:g}")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         return _fail(f"--out {out}: exists and is not a directory")
+    if (out / "study.json").exists() or (out / "study.csv").exists():
+        from ..study import _read_meta, _read_rows
+        try:                                  # a bad table or description: before any work
+            if (out / "study.json").exists():
+                _read_meta(out / "study.json")
+            if (out / "study.csv").exists():
+                _read_rows(out / "study.csv")
+        except (ValueError, OSError) as exc:
+            return _fail(str(exc))
     try:
         vary = parse_vary(args.vary or [], sample=args.sample is not None)
         points = (random_points(args.sample, vary, seed=args.sample_seed) if args.sample is not None
@@ -159,12 +174,15 @@ def main(args) -> int:
     # ---- the study
     try:
         res = study(strategies, points, seeds=args.seeds, cycle=cycle, out=out, executor=client,
-                    workers=args.workers, progress=not args.no_progress)
+                    workers=args.workers, progress=not args.no_progress, lost_after_s=args.lost_after)
     except ValueError as exc:
         return _fail(str(exc))
     finally:
         if client is not None:
-            client.close()
+            try:
+                client.close(timeout=5)
+            except Exception:          # a lost scheduler: nothing to close
+                pass
     print(res.summary())
     print(f"{res.meta['n_run']} cycles run, {res.meta['n_resumed']} already done; wall time "
           f"{res.meta['wall_s']:.1f} s; table {out / 'study.csv'}")
@@ -176,4 +194,14 @@ def main(args) -> int:
         fig.savefig(out / "study.png", dpi=110, bbox_inches="tight")
         plt.close(fig)
         print(f"maps {out / 'study.png'}")
+    nf, nl = res.meta.get("n_failed", 0), res.meta.get("n_lost", 0)
+    if nf:
+        print(f"error: {nf} of {res.meta['n_run']} cycles failed ({nl} lost: a dead, stopped or lost worker or "
+              f"scheduler); the rows done are kept in {out / 'study.csv'}; resume: run the same command again "
+              f"with --out {out} (only the failed and missing cycles run)", file=sys.stderr)
+        return EXIT_TASKS_FAILED
     return 0
+
+
+#: exit code of a study or campaign in which some cycles failed (lost worker or scheduler, error)
+EXIT_TASKS_FAILED = 5

@@ -142,12 +142,16 @@ class Campaign:
         Returns
         -------
         str
-            One line per statistic, each cell ``"mean, sd"``.
+            One line per statistic, each cell ``"mean, sd"``; when no run completed, a line
+            saying there is nothing to average (instead of a table of NaN).
         """
         st = self.stats()
         units = {"speed": "rpm", "torque": "ft-lb", "power": "BHP"}
-        lines = [f"{self.strategy}: {self.n} runs, {self.n_valid} valid (Table 5.1 hot)",
-                 f"{'':<8}{'Speed':<22}{'Torque':<22}{'BHP':<22}"]
+        head = f"{self.strategy}: {self.n} runs, {self.n_valid} valid (Table 5.1 hot)"
+        if not any(r.completed for r in self.runs):
+            return (head + "\nnothing to average: no run completed the cycle (the regression items need the "
+                    "whole cycle; see each run's stop reason)")
+        lines = [head, f"{'':<8}{'Speed':<22}{'Torque':<22}{'BHP':<22}"]
         for s, lab in (("se", "SE"), ("m", "m"), ("r2", "r2"), ("b", "b")):
             cells = []
             for q in ("speed", "torque", "power"):

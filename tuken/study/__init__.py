@@ -67,7 +67,7 @@ from .table import (  # noqa: F401  (re-exported)
 )
 
 __all__ = ["PARAMETERS", "Parameter", "nominal", "cell_options", "grid", "random_points", "study",
-           "Study", "STUDY_DIR", "load_study", "table_5_1_limits"]
+           "Study", "STUDY_DIR", "load_study", "table_5_1_limits", "lock_study_dir"]
 
 #: the cached study of the book (``study.csv`` and ``study.json``; see ``notebooks/ch8_robustness.ipynb``)
 STUDY_DIR = Path(__file__).resolve().parent.parent / "data" / "results" / "study_robustness"
@@ -195,7 +195,8 @@ def _row(strategy: str, point: dict, run, wall_s: float) -> dict:
 # --------------------------------------------------------------------------------------
 def study(strategies=("one-shot", "gain-scheduling", "fixed"), points=None, seeds=3, *, vary: dict | None = None,
           cycle: ReferenceCycle | None = None, out=None, executor=None, workers: int | None = None,
-          progress: bool | None = None, strategy_options: dict | None = None) -> Study:
+          progress: bool | None = None, strategy_options: dict | None = None,
+          lost_after_s: float | None = None) -> Study:
     """Run a plant-variation study and return its :class:`Study` table.
 
     Parameters
@@ -222,9 +223,22 @@ def study(strategies=("one-shot", "gain-scheduling", "fixed"), points=None, seed
         ``{strategy: options}`` passed to each strategy; default ``{"config": DEFAULT_CONFIG}``
         for every strategy but the adaptive regulator (which has one configuration).
 
-    A failed task (dead worker, exception) gives a row with ``task_failed`` set and the
-    verdict INVALID; the study goes on.  Raises ValueError for bad arguments before any run.
+    lost_after_s : float, optional
+        A worker that reports no progress for this long (s) is declared lost (default
+        :data:`tuken.pool.LOST_AFTER_S`, 30 s: local workers send a heartbeat every second).
+
+    A failed task (dead, stopped or lost worker, lost scheduler, exception) gives a row with
+    ``task_failed`` set and the verdict INVALID; the study goes on, and ``meta`` counts them
+    (``n_failed``, ``n_lost``); a resume on the same ``out`` runs them again.  ``out`` is
+    locked for the study (``study.lock``, ``flock``): a second study on it is refused.
+    Rows on disk are read strictly (a bad field, a duplicate run: ValueError naming the file
+    and the line).  Raises ValueError for bad arguments before any run.
     """
+    from tuken.pool import LOST_AFTER_S
+    if lost_after_s is None:
+        lost_after_s = LOST_AFTER_S
+    if not (isinstance(lost_after_s, (int, float)) and math.isfinite(lost_after_s) and lost_after_s > 1.0):
+        raise ValueError(f"lost_after_s must be more than 1 s, got {lost_after_s!r}")
     from tuken.pool import stream
     from tuken.strategies import STRATEGY_NAMES
     if isinstance(strategies, str):
@@ -271,47 +285,126 @@ def study(strategies=("one-shot", "gain-scheduling", "fixed"), points=None, seed
             "strategy_options": strategy_options or {}}
     done_rows: list = []
     writer = None
+    lock = None
     if out is not None:
         d = Path(out)
-        if d.exists() and not d.is_dir():
-            raise ValueError(f"out: {d} exists and is not a directory")
-        d.mkdir(parents=True, exist_ok=True)
-        mpath = d / "study.json"
-        if mpath.exists():
-            old = json.loads(mpath.read_text())
-            if old.get("cycle_length_s") != len(cycle):
-                raise ValueError(f"out: {d} holds a study on a {old.get('cycle_length_s')}-s cycle, "
-                                 f"this one runs {len(cycle)} s; use another directory")
-            if old.get("strategy_options", meta["strategy_options"]) != meta["strategy_options"]:
-                raise ValueError(f"out: {d} holds a study run with strategy options "
-                                 f"{old.get('strategy_options')}, this one uses {meta['strategy_options']}; "
-                                 "use another directory")
-        if (d / "study.csv").exists():
-            done_rows = [r for r in _read_rows(d / "study.csv") if not r["task_failed"]]
-        from tuken import __version__
-        mpath.write_text(json.dumps({**meta, "tuken_version": __version__}, indent=1))
+        lock = lock_study_dir(d)
+        try:
+            mpath = d / "study.json"
+            old = _read_meta(mpath) if mpath.exists() else None
+            if old is not None:
+                if old.get("cycle_length_s") != len(cycle):
+                    raise ValueError(f"out: {d} holds a study on a {old.get('cycle_length_s')}-s cycle, "
+                                     f"this one runs {len(cycle)} s; use another directory")
+                if old.get("strategy_options", meta["strategy_options"]) != meta["strategy_options"]:
+                    raise ValueError(f"out: {d} holds a study run with strategy options "
+                                     f"{old.get('strategy_options')}, this one uses {meta['strategy_options']}; "
+                                     "use another directory")
+            if (d / "study.csv").exists():
+                done_rows = [r for r in _read_rows(d / "study.csv") if not r["task_failed"]]
+            from tuken import __version__
+            _write_meta(mpath, _merge_meta(old, meta), __version__)
+        except BaseException:
+            lock.close()
+            raise
     done = {_key(r) for r in done_rows}
     jobs = [(s, p, seed, cycle, strategy_options) for s in strategies for p in full_points for seed in seeds
             if _key(p, s, seed) not in done]
     rows = [r for r in done_rows if _key(r) in {_key(p, s, seed) for s in strategies for p in full_points
                                                 for seed in seeds}]
     t0 = time.perf_counter()
+    n_failed = n_lost = 0
+    from tuken.pool import TASK_LOST_ERRORS
     try:
         if out is not None:
             writer = _Writer(Path(out) / "study.csv")
         for i, row, err in stream(_task, jobs, executor=executor, workers=workers, progress=progress,
-                                  desc="study", unit="cycle"):
+                                  desc="study", unit="cycle", lost_after_s=lost_after_s):
             if err is not None:
                 s, p, seed = jobs[i][:3]
                 row = _row(s, p, failed_run(s, seed, cycle, err), math.nan)
+                n_failed += 1
+                n_lost += isinstance(err, TASK_LOST_ERRORS)
             rows.append(row)
             if writer is not None:
                 writer.write(row)
     finally:
         if writer is not None:
             writer.close()
-    meta.update({"wall_s": time.perf_counter() - t0, "n_run": len(jobs), "n_resumed": len(rows) - len(jobs)})
+        if lock is not None:
+            lock.close()
+    meta.update({"wall_s": time.perf_counter() - t0, "n_run": len(jobs), "n_resumed": len(rows) - len(jobs),
+                 "n_failed": n_failed, "n_lost": n_lost})
     return Study(rows, names, strategies, meta)
+
+
+STUDY_LOCK = "study.lock"
+
+
+def lock_study_dir(d: Path):
+    """Create ``d`` if needed and take its lock (``study.lock``, ``flock``) for one study.
+
+    Parameters
+    ----------
+    d : pathlib.Path
+
+    Returns
+    -------
+    file
+        Close it to release the lock (the kernel releases it if the process dies).
+
+    Raises
+    ------
+    ValueError
+        For a path that is not a directory, or one that another study holds.
+    """
+    import fcntl
+    if d.exists() and not d.is_dir():
+        raise ValueError(f"out: {d} exists and is not a directory")
+    d.mkdir(parents=True, exist_ok=True)
+    fh = open(d / STUDY_LOCK, "a+")
+    try:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        fh.close()
+        raise ValueError(f"out: {d} is held by another study ({STUDY_LOCK} is locked); wait for it or use "
+                         f"another directory") from None
+    return fh
+
+
+def _read_meta(path: Path) -> dict:
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: not a readable study description ({exc}); move it away to start "
+                         f"a new study there") from None
+    if not isinstance(doc, dict):
+        raise ValueError(f"{path}: not a study description (a JSON object)")
+    return doc
+
+
+def _merge_meta(old: dict | None, new: dict) -> dict:
+    """What ``study.json`` says after a second study in the directory: the union of both
+    requests (strategies, varied parameters, seeds and points), not only the last one's."""
+    if not old:
+        return dict(new)
+    out = dict(new)
+    out["strategies"] = list(dict.fromkeys(list(old.get("strategies") or []) + list(new["strategies"])))
+    out["vary"] = [k for k in PARAMETERS if k in set(old.get("vary") or []) | set(new["vary"])]
+    out["seeds"] = sorted(set(old.get("seeds") or []) | set(new["seeds"]))
+    pts = []
+    for p in list(old.get("points") or []) + list(new["points"]):
+        if p not in pts:
+            pts.append(p)
+    out["points"] = pts
+    out["n_points"] = len(pts)
+    return out
+
+
+def _write_meta(path: Path, meta: dict, version: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps({**meta, "tuken_version": version}, indent=1))
+    tmp.replace(path)
 
 
 def load_study(path=None) -> Study:
@@ -321,7 +414,7 @@ def load_study(path=None) -> Study:
     csv_path, meta_path = d / "study.csv", d / "study.json"
     if not csv_path.exists():
         raise FileNotFoundError(f"no study table {csv_path}")
-    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+    meta = _read_meta(meta_path) if meta_path.exists() else {}
     rows = _read_rows(csv_path)
     strategies = meta.get("strategies") or sorted({r["strategy"] for r in rows})
     vary = meta.get("vary") or []

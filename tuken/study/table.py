@@ -2,8 +2,9 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
-import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -86,30 +87,52 @@ def _fmt(v) -> str:
     return str(v)
 
 
+_INT = re.compile(r"-?[0-9]+")
+_FLOAT = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_VERDICTS = ("VALID", "INVALID")
+
+
 def _parse(col: str, text: str):
+    """One field of ``study.csv``, parsed strictly (as :func:`_fmt` writes it); ValueError naming the column."""
     if col in _STR_COLS:
+        if col == "verdict" and text not in _VERDICTS:
+            raise ValueError(f"column verdict: {text!r} is neither VALID nor INVALID")
+        if col == "strategy":
+            from tuken.strategies import STRATEGY_NAMES
+            if text not in STRATEGY_NAMES:
+                raise ValueError(f"column strategy: unknown strategy {text!r}")
         return text
     if col in _BOOL_COLS:
+        if text not in ("0", "1"):
+            raise ValueError(f"column {col}: {text!r} is not 0 or 1")
         return text == "1"
     if col in ("seed", "n_fallbacks", "turbo"):
-        return int(float(text))
-    return float(text) if text != "" else math.nan
+        if not _INT.fullmatch(text):
+            raise ValueError(f"column {col}: {text!r} is not an integer")
+        return int(text)
+    if text == "":
+        return math.nan
+    if not _FLOAT.fullmatch(text):
+        raise ValueError(f"column {col}: {text!r} is not a number")
+    return float(text)
 
 
 class _Writer:
-    """Appends rows to ``study.csv`` as they arrive (flushed, so a killed study keeps them)."""
+    """Appends rows to ``study.csv`` as they arrive (flushed, so a killed study keeps them).
+
+    A last row cut short by a kill (no line end) is removed first: it is re-run, never
+    completed by the next row's line end.
+    """
 
     def __init__(self, path: Path):
         new = not path.exists() or path.stat().st_size == 0
-        cut = False
         if not new:
-            with open(path, "rb") as fh:
-                fh.seek(-1, os.SEEK_END)
-                cut = fh.read(1) != b"\n"       # the last row was cut short by a kill
+            with open(path, "rb+") as fh:
+                data = fh.read()
+                if not data.endswith(b"\n"):
+                    fh.truncate(data.rfind(b"\n") + 1)
         self.fh = open(path, "a", newline="")
-        if cut:
-            self.fh.write("\n")
-        self.w = csv.writer(self.fh)
+        self.w = csv.writer(self.fh, lineterminator="\n")
         if new:
             self.w.writerow(COLUMNS)
             self.fh.flush()
@@ -123,22 +146,50 @@ class _Writer:
 
 
 def _read_rows(path: Path) -> list[dict]:
-    rows = []
+    """The rows of ``study.csv``: strictly parsed, one per (strategy, point, seed).
+
+    A last row without its line end (cut by a kill) is left out (it is run again); a failed
+    task's row is replaced by a later row of the same key (its re-run on resume).  Anything
+    else -- a field that does not parse, a verdict that does not match ``valid``, two rows of
+    one key -- is a ValueError naming the file and the line.
+    """
     with open(path, newline="") as fh:
-        r = csv.reader(fh)
-        head = next(r, None)
-        if head is None:
-            return rows
-        if tuple(head) != COLUMNS:
-            raise ValueError(f"{path}: not a study table (columns {head[:4]}...)")
-        for line_no, rec in enumerate(r, start=2):
-            if len(rec) != len(COLUMNS):      # a row cut short by a kill: dropped, re-run
-                continue
-            try:
-                rows.append({c: _parse(c, t) for c, t in zip(COLUMNS, rec)})
-            except ValueError as exc:
-                raise ValueError(f"{path}, line {line_no}: {exc}") from None
-    return rows
+        text = fh.read()
+    if text and not text.endswith("\n"):
+        text = text[:text.rfind("\n") + 1]          # the row cut by a kill: dropped, re-run
+    r = csv.reader(io.StringIO(text))
+    head = next(r, None)
+    if head is None:
+        return []
+    if tuple(head) != COLUMNS:
+        raise ValueError(f"{path}, line 1: not a study table (columns {head[:4]}...)")
+    rows: dict = {}
+    lines: dict = {}
+    for line_no, rec in enumerate(r, start=2):
+        if len(rec) != len(COLUMNS):
+            raise ValueError(f"{path}, line {line_no}: {len(rec)} fields, a study row has {len(COLUMNS)}")
+        try:
+            row = {c: _parse(c, t) for c, t in zip(COLUMNS, rec)}
+            _check_point({k: row[k] for k in PARAMETERS}, "point")
+        except ValueError as exc:
+            raise ValueError(f"{path}, line {line_no}: {exc}") from None
+        if row["valid"] != (row["verdict"] == "VALID"):
+            raise ValueError(f"{path}, line {line_no}: valid = {int(row['valid'])} contradicts verdict "
+                             f"{row['verdict']}")
+        k = _key(row)
+        if k in rows and not rows[k]["task_failed"]:
+            raise ValueError(f"{path}, line {line_no}: duplicate of line {lines[k]} (strategy {row['strategy']}, "
+                             f"seed {row['seed']}, the same point); a study holds each run once")
+        rows[k], lines[k] = row, line_no
+    return list(rows.values())
+
+
+def _check_point(point: dict, where: str = "point") -> dict:
+    for k, v in point.items():
+        p = PARAMETERS[k]
+        if not (math.isfinite(v) and p.low <= v <= p.high):
+            raise ValueError(f"{where}: {k} = {v!r} outside its range {p.low:g}..{p.high:g} {p.unit}".rstrip())
+    return point
 
 
 class Study:
