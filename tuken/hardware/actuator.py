@@ -19,14 +19,33 @@ silent.  ``expect_echo=False`` drives a device that does not echo (as in 1991).
 
 Rate limit: commands closer than ``1/max_rate_hz`` (7 Hz, Section 5.6) are held and
 merged into the next one (``poll`` sends what is held once allowed).
+
+**Heartbeat** (added to the 1991 protocol, which had none):
+
+=================  =====================================================
+``        H\\r``   heartbeat: the drive echoes it (``H\\r``) and does nothing else
+=================  =====================================================
+
+The host sends it every :data:`HEARTBEAT_PERIOD_S` (0.25 s) when no other command went
+out in that time (every command counts as a heartbeat).  The drive closes the rack
+(``M-5``, latched: it then refuses every command that opens, answering ``!``) when it has
+received nothing for :data:`HEARTBEAT_TIMEOUT_S` (2 s): a hung, stopped or killed host, or
+a dead host port.  The host trips when the acknowledgements stop: at once on a failure of
+the port itself (:class:`ActuatorLinkError`), after :data:`HEARTBEAT_TIMEOUT_S` of failed
+acknowledgements otherwise (one late echo on a loaded machine is not a trip), and then
+cuts the fuel on the independent shutoff line if the rack cannot be verified closed.
+The heartbeat is never lost by the serial-loss fault of Table 6.12 (it is no throttle
+command).
 """
 from __future__ import annotations
 
 import re
+import threading
 import time
 from abc import ABC, abstractmethod
 
-__all__ = ["format_move", "STOP", "SLEW_OPEN", "SLEW_CLOSE", "parse_command", "ActuatorError", "ActuatorTimeout",
+__all__ = ["format_move", "STOP", "SLEW_OPEN", "SLEW_CLOSE", "HEARTBEAT", "HEARTBEAT_PERIOD_S",
+           "HEARTBEAT_TIMEOUT_S", "parse_command", "ActuatorError", "ActuatorTimeout",
            "ActuatorProtocolError", "ActuatorLinkError", "Actuator", "SerialActuator", "SimulatedActuator",
            "MAX_STEPS_PER_COMMAND"]
 
@@ -34,7 +53,15 @@ MAX_STEPS_PER_COMMAND = 9999
 STOP = "@".rjust(9)
 SLEW_OPEN = "M+5".rjust(9)
 SLEW_CLOSE = "M-5".rjust(9)
-_CMD = re.compile(r"^\s*(?:(?P<move>[+-]\d{4})|(?P<stop>@)|M(?P<slew>[+-])5)\s*$")
+HEARTBEAT = "H".rjust(9)
+#: the host's heartbeat period (s)
+HEARTBEAT_PERIOD_S = 0.25
+#: the drive closes the rack after this long without a command or heartbeat (s); the host trips
+#: after this long without an acknowledgement (at once when its port fails)
+HEARTBEAT_TIMEOUT_S = 2.0
+#: the drive's answer to a command it refuses after its watchdog closed the rack
+REFUSED = "!"
+_CMD = re.compile(r"^\s*(?:(?P<move>[+-]\d{4})|(?P<stop>@)|M(?P<slew>[+-])5|(?P<beat>H))\s*$")
 
 
 def format_move(n: int) -> str:
@@ -75,7 +102,7 @@ def parse_command(text: str):
     Returns
     -------
     tuple
-        ``("move", n)``, ``("stop", 0)`` or ``("slew", +-1)``.
+        ``("move", n)``, ``("stop", 0)``, ``("slew", +-1)`` or ``("heartbeat", 0)``.
 
     Raises
     ------
@@ -89,6 +116,8 @@ def parse_command(text: str):
         return "move", int(m.group("move"))
     if m.group("stop"):
         return "stop", 0
+    if m.group("beat"):
+        return "heartbeat", 0
     return "slew", 1 if m.group("slew") == "+" else -1
 
 
@@ -236,6 +265,9 @@ class SerialActuator(Actuator):
         The actuator microprocessor's command rate limit (7 Hz, Section 5.6).
     rate_tolerance_s : float
         Allowance for the 50 Hz / 10 ms timing quantisation (s).
+    heartbeat_s : float or None
+        Heartbeat period (s; module docstring); None: no heartbeat (a drive of 1991).
+        Default: :data:`HEARTBEAT_PERIOD_S` on a ``port``, none on a ``connection``.
 
     Raises
     ------
@@ -245,8 +277,10 @@ class SerialActuator(Actuator):
 
     def __init__(self, port: str | None = None, *, connection=None, baudrate: int = 9600, timeout: float = 0.5,
                  expect_echo: bool = True, clock=time.monotonic, max_rate_hz: float = 7.0,
-                 rate_tolerance_s: float = 0.015):
+                 rate_tolerance_s: float = 0.015, heartbeat_s: float | None | str = "default"):
         super().__init__(clock, max_rate_hz, rate_tolerance_s)
+        if heartbeat_s == "default":
+            heartbeat_s = HEARTBEAT_PERIOD_S if connection is None else None
         if connection is None:
             if port is None:
                 raise ValueError("give a serial port or an open connection")
@@ -256,6 +290,47 @@ class SerialActuator(Actuator):
         self.timeout = float(timeout)
         self.expect_echo = bool(expect_echo)
         self.log: list = []
+        self._line = threading.RLock()
+        self._last_ok = time.monotonic()
+        #: why the heartbeat found the line dead (None while it works)
+        self.heartbeat_error: str | None = None
+        #: called once, from the heartbeat thread, with the reason when the line is found dead
+        self.on_link_lost = None
+        self.n_heartbeats = 0
+        self._hb_stop = threading.Event()
+        self._hb = None
+        if heartbeat_s is not None:
+            if not heartbeat_s > 0:
+                raise ValueError(f"heartbeat_s must be positive or None, got {heartbeat_s!r}")
+            self.heartbeat_s = float(heartbeat_s)
+            self._hb = threading.Thread(target=self._heartbeat, name="tuken-actuator-heartbeat", daemon=True)
+            self._hb.start()
+
+    def _heartbeat(self) -> None:
+        while not self._hb_stop.wait(self.heartbeat_s):
+            if time.monotonic() - self._last_ok < self.heartbeat_s:
+                continue                         # a command went out: that was the heartbeat
+            try:
+                self.transact(HEARTBEAT)
+                self.n_heartbeats += 1
+                continue
+            except ActuatorLinkError as exc:     # the port itself failed: at once
+                why = f"heartbeat: {exc}"
+            except ActuatorError as exc:
+                silent = time.monotonic() - self._last_ok
+                if silent < HEARTBEAT_TIMEOUT_S:
+                    continue                     # one late echo under load is not a trip
+                why = f"heartbeat: no good acknowledgement for {silent:.1f} s ({exc})"
+            if self._hb_stop.is_set():
+                return
+            self.heartbeat_error = why
+            cb = self.on_link_lost
+            if cb is not None:
+                try:
+                    cb(why)
+                except Exception:                # the loop still trips on heartbeat_error
+                    pass
+            return
 
     def _send(self, kind: str, value: int) -> None:
         text = format_move(value) if kind == "move" else (STOP if kind == "stop" else
@@ -285,13 +360,16 @@ class SerialActuator(Actuator):
             Any failure of the port itself (pyserial, termios, OS errors, a closed port); all
             three are :class:`ActuatorError`.
         """
-        try:
-            return self._transact(text)
-        except ActuatorError:
-            raise
-        except Exception as exc:     # SerialException, PortNotOpenError, termios.error, OSError, ...
-            raise ActuatorLinkError(f"serial line failed sending {text.strip()!r}: "
-                                    f"{type(exc).__name__}: {exc}") from exc
+        with self._line:
+            try:
+                got = self._transact(text)
+            except ActuatorError:
+                raise
+            except Exception as exc:     # SerialException, PortNotOpenError, termios.error, OSError, ...
+                raise ActuatorLinkError(f"serial line failed sending {text.strip()!r}: "
+                                        f"{type(exc).__name__}: {exc}") from exc
+            self._last_ok = time.monotonic()
+            return got
 
     def _transact(self, text: str) -> str:
         if hasattr(self.conn, "reset_input_buffer"):
@@ -307,11 +385,16 @@ class SerialActuator(Actuator):
             raise ActuatorTimeout(f"no acknowledgement of {text.strip()!r} within {self.timeout:.2f} s"
                                   + (f" (got {reply!r})" if reply else ""))
         got = reply[:-1].decode("ascii", "replace").strip()
+        if got == REFUSED:
+            raise ActuatorProtocolError(f"the drive refused {text.strip()!r} (its watchdog has closed the rack)")
         if got != text.strip():
             raise ActuatorProtocolError(f"garbled acknowledgement of {text.strip()!r}: {reply!r}")
         return got
 
     def close(self) -> None:
+        self._hb_stop.set()
+        if self._hb is not None and self._hb.is_alive() and threading.current_thread() is not self._hb:
+            self._hb.join(timeout=2.0 + self.timeout)
         try:
             self.conn.close()
         except Exception:   # closing a broken port must not hide the original error

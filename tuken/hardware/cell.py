@@ -102,6 +102,9 @@ class TestCell(CellProcedures, SafeState):
         self._shut = False
         self._watchdog = None
         self._wd_reason = None
+        self._wd_class = WatchdogTrip
+        if hasattr(actuator, "on_link_lost"):         # the heartbeat found the line dead
+            actuator.on_link_lost = self._on_link_lost
         self.trips: list = []
         #: outcome of the last safe stop (rack_closed, rack_position_v, dyno_stopped, steps, notes)
         self.safe_state: dict | None = None
@@ -173,7 +176,7 @@ class TestCell(CellProcedures, SafeState):
             self._watchdog.kick()
         if self._wd_reason is not None and not self._in_safe_stop:
             reason, self._wd_reason = self._wd_reason, None
-            self.safe_stop(reason, WatchdogTrip)
+            self.safe_stop(reason, self._wd_class)
         if self.actuator.pending and self.tripped is None:
             try:
                 sent = self.actuator.poll()
@@ -262,7 +265,7 @@ class TestCell(CellProcedures, SafeState):
     def _check_tripped(self) -> None:
         if self._wd_reason is not None and not self._in_safe_stop:
             reason, self._wd_reason = self._wd_reason, None
-            self.safe_stop(reason, WatchdogTrip)
+            self.safe_stop(reason, self._wd_class)
         if self.tripped is not None and not self._in_safe_stop:
             raise (self.trip_class or SafetyStop)(f"cell is in the safe state: {self.tripped}")
 

@@ -14,7 +14,12 @@ the host's process group does not reach it:
 * when that link ends (the host exited or was killed) with the rack not closed, the
   drive closes the rack itself (``M-5`` at the slew speed, 150 steps/s, from the last
   known position) and appends the outcome to the state file (JSON lines: ``start``,
-  ``watchdog``, ``rack_closed`` or ``link_closed``).
+  ``watchdog``, ``rack_closed`` or ``link_closed``);
+* the heartbeat watchdog (:data:`~tuken.hardware.actuator.HEARTBEAT_TIMEOUT_S`, 2 s): when no
+  command or heartbeat (``H``) arrives on the line for that long -- a hung or stopped
+  (SIGSTOP) host, a dead host port -- or the host side does not answer a relayed command,
+  the drive closes the rack the same way, relays ``M-5`` to the carriage and latches
+  (commands that open are answered ``!``).
 
 :func:`drive_test_cell` is :func:`~tuken.hardware.emulated_test_cell` with this drive.
 """
@@ -32,7 +37,7 @@ import tty
 
 from tuken.cell import STEPS_PER_VOLT
 
-from .actuator import parse_command
+from .actuator import HEARTBEAT_TIMEOUT_S, REFUSED, parse_command
 from .emulator import apply_command
 
 __all__ = ["drive_test_cell", "DriveLink", "read_drive_state", "serve"]
@@ -73,13 +78,17 @@ def read_drive_state(path) -> list[dict]:
     return out
 
 
-def serve(state_path: str) -> int:
+def serve(state_path: str, timeout_s: float = HEARTBEAT_TIMEOUT_S) -> int:
     """The drive process: serve the pty, relay to the host, close the rack when it is gone.
 
     Parameters
     ----------
     state_path : str
         The state file the drive appends its events to.
+    timeout_s : float
+        The heartbeat watchdog (s): with no command or heartbeat for this long (a hung,
+        stopped or killed host, a dead host port), or no answer of the host's side for this
+        long, the drive closes the rack and latches (refusing every command that opens).
 
     Returns
     -------
@@ -89,31 +98,68 @@ def serve(state_path: str) -> int:
     master, slave = os.openpty()
     tty.setraw(slave)
     port = os.ttyname(slave)
-    _log(state_path, event="start", pid=os.getpid(), port=port)
+    _log(state_path, event="start", pid=os.getpid(), port=port, heartbeat_timeout_s=timeout_s)
     fd_in, fd_out = sys.stdin.fileno(), sys.stdout.fileno()
     os.write(fd_out, f"PORT {port}\n".encode())
     pos_v = None
     buf = b""
     inbuf = b""
     host_gone = False
+    last_rx = None                       # armed by the first command
+    latched = False
+    seq = 0
 
-    def host_line():
+    def relay(kind, value):
+        nonlocal seq
+        seq += 1
+        os.write(fd_out, f"C {kind} {value} {seq}\n".encode())
+        return seq
+
+    def host_line(want):
+        """The host side's answer to relay ``want``: a line, None (the link ended) or "" (no
+        answer in time); answers to earlier relays (late) are dropped."""
         nonlocal inbuf
-        while b"\n" not in inbuf:
+        t_end = time.monotonic() + timeout_s
+        while True:
+            while b"\n" in inbuf:
+                line, inbuf = inbuf.split(b"\n", 1)
+                parts = line.split()
+                if len(parts) == 3 and parts[2] == str(want).encode():
+                    return line
+            left = t_end - time.monotonic()
+            if left <= 0:
+                return ""
+            r, _, _ = select.select([fd_in], [], [], left)
+            if not r:
+                continue
             chunk = os.read(fd_in, 4096)
             if not chunk:
                 return None
             inbuf += chunk
-        line, inbuf = inbuf.split(b"\n", 1)
-        return line
+
+    def close_rack(why: str) -> None:
+        nonlocal latched, pos_v
+        latched = True
+        start_v = CLOSED_V if pos_v is None else pos_v
+        _log(state_path, event="watchdog", reason=f"{why}: closing the rack (M-5), latched", position_v=start_v)
+        try:                              # the carriage (the host side's plant) slews closed
+            relay("slew", -1)
+        except OSError:
+            pass
+        time.sleep(max(0.0, (CLOSED_V - start_v) * STEPS_PER_VOLT / SLEW_STEPS_S))
+        pos_v = CLOSED_V
+        _log(state_path, event="rack_closed", rack="closed", position_v=CLOSED_V, by="actuator watchdog",
+             from_v=start_v)
 
     while not host_gone:
-        r, _, _ = select.select([master, fd_in], [], [], 0.5)
-        if fd_in in r:                      # nothing is sent unasked: this is the end of the link
+        r, _, _ = select.select([master, fd_in], [], [], 0.1)
+        if fd_in in r:                      # nothing is sent unasked but acks: this is the end of the link
             chunk = os.read(fd_in, 4096)
             if not chunk:
                 break
             inbuf += chunk
+        if not latched and last_rx is not None and time.monotonic() - last_rx > timeout_s:
+            close_rack(f"no command or heartbeat from the host for {time.monotonic() - last_rx:.1f} s")
         if master not in r:
             continue
         buf += os.read(master, 256)
@@ -125,16 +171,26 @@ def serve(state_path: str) -> int:
             except ValueError:
                 os.write(master, b"?\r")
                 continue
+            last_rx = time.monotonic()
+            if kind == "heartbeat":
+                os.write(master, b"H\r")
+                continue
+            if latched and value > 0 and kind in ("move", "slew"):
+                os.write(master, REFUSED.encode("ascii") + b"\r")
+                continue
             try:
-                os.write(fd_out, f"C {kind} {value}\n".encode())
-                ack = host_line()
+                ack = host_line(relay(kind, value))
             except OSError:
                 ack = None
             if ack is None:
                 host_gone = True
                 break
+            if ack == "":                   # the host side does not answer: hung or stopped
+                if not latched:
+                    close_rack(f"the host side did not answer a command for {timeout_s:g} s")
+                continue
             parts = ack.split()
-            if len(parts) == 2 and parts[0] == b"A":
+            if parts[0] == b"A":
                 pos_v = float(parts[1])
             os.write(master, text.strip().encode("ascii") + b"\r")
     # the link has ended: the drive's watchdog
@@ -182,15 +238,15 @@ class DriveLink:
         act = self.plant.actuator
         for line in self.proc.stdout:
             parts = line.decode().split()
-            if len(parts) != 3 or parts[0] != "C":
+            if len(parts) != 4 or parts[0] != "C":
                 continue
-            kind, value = parts[1], int(parts[2])
+            kind, value, seq = parts[1], int(parts[2]), parts[3]
             self.received.append((kind, value))
             with self.lock:
                 apply_command(self.plant, kind, value)
                 v = act.volts
             try:
-                self.proc.stdin.write(f"A {v:.4f}\n".encode())
+                self.proc.stdin.write(f"A {v:.4f} {seq}\n".encode())
                 self.proc.stdin.flush()
             except (BrokenPipeError, OSError, ValueError):
                 return

@@ -23,12 +23,17 @@ Faults (:class:`Faults`, changeable while running):
 cable): the driver then gets OS/termios errors, which it reports as
 :class:`~tuken.hardware.actuator.ActuatorLinkError`.
 
-Actuator-side watchdog (``watchdog_s``): step-motor drives have a watchdog timer
-independent of their command processor.  Here a second thread closes the rack (slew
-closed, ``M-5``) when the command loop has not run for ``watchdog_s`` seconds of wall
-time -- the processor hangs (``hang``) or the line is gone (:meth:`disconnect`).  It is
-what closes the rack when the host can no longer do it; :mod:`tuken.hardware.drive`
-runs the same drive in its own process, where it also outlives a killed host.
+Actuator-side watchdog (``watchdog_s``, :data:`~tuken.hardware.actuator.HEARTBEAT_TIMEOUT_S`
+= 2 s): step-motor drives have a watchdog timer independent of their command processor.
+Here a second thread closes the rack (slew closed, ``M-5``) when no command or heartbeat
+(``H``, :mod:`tuken.hardware.actuator`) has been received for ``watchdog_s`` seconds of
+wall time -- the host hangs, stops or dies, the host's port fails, the line is gone
+(:meth:`disconnect`) or the processor hangs (``hang``).  The watchdog is armed by the first
+command and latched: once it has closed the rack the drive refuses every command that
+opens (answering ``!``) until :meth:`ActuatorEmulator.reset_watchdog`.  It is what closes
+the rack when the host can no longer do it; :mod:`tuken.hardware.drive` runs the same drive
+in its own process, where it also outlives a killed host.  ``lose_small`` never loses a
+heartbeat (it is no throttle command).
 """
 from __future__ import annotations
 
@@ -41,7 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .actuator import parse_command
+from .actuator import HEARTBEAT_TIMEOUT_S, REFUSED, parse_command
 
 __all__ = ["Faults", "ActuatorEmulator", "apply_command"]
 
@@ -53,7 +58,7 @@ def apply_command(plant, kind: str, value: int) -> None:
     ----------
     plant : tuken.plant.EngineDynoPlant
     kind : str
-        ``"move"``, ``"stop"`` or ``"slew"``.
+        ``"move"``, ``"stop"``, ``"slew"`` or ``"heartbeat"`` (nothing to do).
     value : int
         Steps, 0, or the slew direction.
     """
@@ -61,8 +66,9 @@ def apply_command(plant, kind: str, value: int) -> None:
         plant.command_steps(value)
     elif kind == "stop":
         plant.stop_actuator()
-    else:
+    elif kind == "slew":
         plant.slew(value)
+    # "heartbeat": nothing to execute
 
 
 @dataclass
@@ -92,8 +98,8 @@ class ActuatorEmulator:
     seed : int
         Seed of the fault draws.
     watchdog_s : float or None
-        The drive's watchdog: the rack is closed when its command loop stops for this long
-        (s); None switches it off.
+        The drive's watchdog: the rack is closed when no command or heartbeat arrives for
+        this long (s); None switches it off.
 
     Raises
     ------
@@ -102,14 +108,17 @@ class ActuatorEmulator:
     """
 
     def __init__(self, plant, faults: Faults | None = None, lock=None, seed: int = 0,
-                 watchdog_s: float | None = 2.0):
+                 watchdog_s: float | None = HEARTBEAT_TIMEOUT_S):
         if watchdog_s is not None and not watchdog_s > 0:
             raise ValueError(f"watchdog_s must be positive or None, got {watchdog_s!r}")
         self.plant = plant
         self.watchdog_s = watchdog_s
         #: (wall time, reason) of every rack closure by the actuator's watchdog
         self.watchdog_trips: list = []
-        self._kick = time.monotonic()
+        self._kick = None                # armed by the first command
+        #: the watchdog has closed the rack: commands that open are refused until reset
+        self.latched = False
+        self.n_heartbeats = 0
         self.faults = faults or Faults()
         self.lock = lock or threading.Lock()
         self.rng = np.random.default_rng(seed)
@@ -129,26 +138,30 @@ class ActuatorEmulator:
             self._wd.start()
 
     def _watch(self):
-        fired = False
         while not self._closing.wait(0.05):
+            if self._kick is None or self.latched:
+                continue
             idle = time.monotonic() - self._kick
-            if idle > self.watchdog_s and not fired:
-                fired = True
-                why = "line lost" if self.master is None else "command processor not running"
+            if idle > self.watchdog_s:
+                self.latched = True
+                why = ("line lost" if self.master is None else "command processor not running" if self.faults.hang
+                       else "no command or heartbeat from the host")
                 with self.lock:
                     self.plant.slew(-1)          # the drive closes the rack on its own
                 self.watchdog_trips.append((time.monotonic(), f"actuator watchdog: {why} for {idle:.1f} s; "
-                                                              f"rack closed (M-5)"))
-            elif idle <= self.watchdog_s:
-                fired = False
+                                                              f"rack closed (M-5), latched"))
+
+    def reset_watchdog(self) -> None:
+        """Unlatch the watchdog (the operator's reset after the cause is found)."""
+        self.latched = False
+        self._kick = None
 
     def _serve(self):
         buf = b""
         while not self._stop.is_set():
-            if self.faults.hang:         # the processor hangs: no kick for the watchdog
+            if self.faults.hang:         # the processor hangs: nothing is read, no kick for the watchdog
                 time.sleep(0.02)
                 continue
-            self._kick = time.monotonic()
             try:
                 r, _, _ = select.select([self.master], [], [], 0.05)
             except (OSError, ValueError):      # the line was disconnected
@@ -177,11 +190,16 @@ class ActuatorEmulator:
             self._reply(b"?\r")
             return
         act = self.plant.actuator
+        if kind == "heartbeat":
+            self.n_heartbeats += 1       # never lost: it is no throttle command
+        elif self.latched and ((kind == "move" and value > 0) or (kind == "slew" and value > 0)):
+            self._reply(REFUSED.encode("ascii") + b"\r")    # the watchdog has closed the rack
+            return
         with self.lock:
             act.stuck = bool(f.stuck)
             lost = kind == "move" and abs(value) <= 5 and f.lose_small > 0 and \
                 (f.lose_small >= 1 or self.rng.random() < f.lose_small)
-            if not lost:
+            if not lost and kind != "heartbeat":
                 apply_command(self.plant, kind, value)
                 self.executed.append((self.plant.t, kind, value))
         if f.silent:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import time
 
-from tuken.cell import SafetyStop
+from tuken.cell import SafetyStop, WatchdogTrip
 from tuken.plant.blocks import speed_from_volts, torque_from_volts
 
 __all__ = ["SafeState"]
@@ -18,6 +18,7 @@ class SafeState:
 
     def _on_hang(self, reason: str) -> None:
         # runs in the watchdog thread: act on the hardware now, raise in the loop later
+        self._wd_class = WatchdogTrip
         self._wd_reason = reason
         with self.lock:
             steps: list = []
@@ -25,6 +26,25 @@ class SafeState:
             self._safe_step(steps, "rack close (M-5)", 1, lambda: self.actuator.slew(-1))
             self._stop_dyno(steps, {"ok": False})
             self._event("watchdog", reason=reason)
+
+    def _on_link_lost(self, reason: str) -> None:
+        # runs in the actuator's heartbeat thread: the line is dead (or the drive silent), so the
+        # rack cannot be closed through it; cut the fuel now, the loop trips (and verifies) later
+        from tuken.cell import ActuatorTrip
+        if self.tripped is not None or self._in_safe_stop:
+            return                      # the safe stop is already running or done
+        self._wd_class = ActuatorTrip
+        self._wd_reason = f"actuator: {reason}"
+        steps: list = []
+        sh = getattr(self, "shutoff", None)
+        if sh is not None:              # the shutoff takes the plant's lock itself
+            self._safe_step(steps, "fuel shutoff (heartbeat lost)", 1, sh.cut)
+        self._safe_step(steps, "actuator stop (@)", 1, self.actuator.stop)
+        self._safe_step(steps, "rack close (M-5)", 1, lambda: self.actuator.slew(-1))
+        try:
+            self._event("heartbeat_lost", reason=reason, fuel_cut=sh is not None and bool(sh.read_back()))
+        except Exception:
+            pass
 
     #: safe stop: attempts of the stop/close pair, first back-off (cell s), back-off cap
     SAFE_STOP_ATTEMPTS = 5
@@ -248,8 +268,8 @@ class SafeState:
                                                             or pos_v < pos_first + 0.01):
                     at = "unread" if pos_v is None else f"{pos_v:.2f} V"
                     self._cut_fuel(steps, fuel, f"the rack has not started closing ({at})")
-            if fuel["used"] and fuel.get("t_cut") is not None:
-                if tq is not None and tq == tq:
+            if fuel["used"] and fuel.get("t_cut") is not None and not fuel["motoring"]:
+                if tq is not None and tq == tq:       # the torque that verified the cut is kept
                     fuel["torque_ftlb"] = tq
                     if tq <= lim:
                         fuel["t_low"] = now if fuel["t_low"] is None else fuel["t_low"]
@@ -259,8 +279,7 @@ class SafeState:
                         and not fuel["motoring"]:
                     fuel["motoring"] = True     # the fuel cut is verified: the engine is motored;
                     if not dyno["ok"]:          # the dynamometer may stop; the rack is still watched
-                        self._stop_dyno(steps, dyno)    # for the wall-clock minimum (the drive's
-                    t_end = min(t_end, now)             # own watchdog may close it)
+                        self._stop_dyno(steps, dyno)    # (the drive's own watchdog may close it)
                 if now - fuel["t_cut"] >= verify_s and fuel["t_low"] is None:
                     if not dyno["ok"]:
                         self._stop_dyno(steps, dyno)
