@@ -44,7 +44,7 @@ def test_stuck_carriage_is_stopped_by_the_fuel_shutoff(tmp_path, monkeypatch):
     assert ss["fuel_cut_torque_ftlb"] <= SafetyLimits().fuel_cut_torque_ftlb
     assert cell.plant.wset == 0.0
     ev = [r for r in rows if r.get("event") == "fuel_shutoff"]
-    assert ev and ev[0]["line_cut"] and "not started closing" in ev[0]["reason"]
+    assert ev and ev[0]["line_cut"] and "not closing" in ev[0]["reason"]
     # the evidence is the torque, with the dynamometer holding the speed (not the speed itself)
     t_cut = ev[0]["t"]
     after = [r for r in rows if r["k"] == "s" and r["t"] >= t_cut]

@@ -125,7 +125,8 @@ class SafeState:
                                  + (f"{tq:.1f} ft-lb" if tq is not None else "not read")
                                  + f", limit {self.limits.fuel_cut_torque_ftlb:g} ft-lb)")
             elif not closed:
-                notes.append("no fuel shutoff on this cell")
+                notes.append("no fuel shutoff on this cell" if getattr(self, "shutoff", None) is None
+                             else "the fuel shutoff was not used")
             if not dyno["ok"]:
                 notes.append("stopping the dynamometer failed")
             verified = bool((closed or fuel_ok) and dyno["ok"])
@@ -193,7 +194,7 @@ class SafeState:
         except Exception:
             pass
 
-    #: the rack must start closing within this cell time after the close command, or the fuel is cut (s)
+    #: the rack must close by at least 0.01 V in every window of this cell time, or the fuel is cut (s)
     RACK_NOT_CLOSING_S = 1.5
     #: cell time within which the torque must fall to motoring after a fuel cut (s), and how long it
     #: must stay there (s)
@@ -211,8 +212,8 @@ class SafeState:
         With a fuel shutoff (``self.shutoff``) the dynamometer holds its speed until the
         rack is verified closed or the fuel cut is verified (the torque falling to motoring
         is the evidence, and it needs the speed held), and the fuel is cut when the serial
-        line fails (dead port or drive) or the rack has not started closing
-        :attr:`RACK_NOT_CLOSING_S` after the close command; without one the dynamometer is
+        line fails (dead port or drive) or the rack does not close by 0.01 V within
+        :attr:`RACK_NOT_CLOSING_S`; without one the dynamometer is
         stopped with the first pair, as before.
         """
         act = self.actuator
@@ -262,12 +263,15 @@ class SafeState:
                 closed = True
                 break
             if has_shutoff and not fuel["used"]:
-                if pos_first is None and pos_v is not None:
-                    pos_first = pos_v
-                if now - t0 >= self.RACK_NOT_CLOSING_S and (pos_first is None or pos_v is None
-                                                            or pos_v < pos_first + 0.01):
+                if pos_first is None:               # (cell time, position) at the start of a window
+                    pos_first = (now, pos_v)
+                elif now - pos_first[0] >= self.RACK_NOT_CLOSING_S:
+                    closing = pos_v is not None and pos_first[1] is not None and pos_v >= pos_first[1] + 0.01
+                    pos_first = (now, pos_v) if closing else pos_first
+                if pos_first is not None and now - pos_first[0] >= self.RACK_NOT_CLOSING_S:
                     at = "unread" if pos_v is None else f"{pos_v:.2f} V"
-                    self._cut_fuel(steps, fuel, f"the rack has not started closing ({at})")
+                    self._cut_fuel(steps, fuel, f"the rack is not closing ({at}, less than 0.01 V in "
+                                                f"{self.RACK_NOT_CLOSING_S:g} s)")
             if fuel["used"] and fuel.get("t_cut") is not None and not fuel["motoring"]:
                 if tq is not None and tq == tq:       # the torque that verified the cut is kept
                     fuel["torque_ftlb"] = tq
