@@ -269,7 +269,7 @@ LOCK_NAME = "run.lock"
 STOP_NAME = "stop_record.json"
 #: size of the stop record, written in full before the run (bytes): the trip, the safe state,
 #: the final status and up to some 20,000 journal lines of the safe stop fit in it
-STOP_RECORD_BYTES = 2 * 1024 * 1024
+STOP_RECORD_BYTES = 1024 * 1024
 OUTPUT_NAMES = ("run.csv", "control.csv", "run.json", "run.png")
 SECOND_FIELDS = ("second", "time_s", "ref_speed_rpm", "ref_load_torque_ftlb", "speed_rpm", "load_torque_ftlb")
 
@@ -622,6 +622,8 @@ class RunRecord:
             return
         self.finished = True
         missing = list(extra.pop("missing", None) or [])
+        if self.error is None and self._journal is not None and self._journal.error is not None:
+            self.error = self._journal.error
         if self.error is not None:
             missing.insert(0, self.error)
             completed = False
