@@ -353,12 +353,17 @@ def positive_work_bhp_hr(time_s, speed_rpm, torque_ftlb) -> float:
     Raises
     ------
     ValueError
-        With fewer than two records.
+        With fewer than two records, or times that do not increase (reversed or repeated
+        times would give a negative or zero work).
     """
     t = np.asarray(time_s, dtype=float)
     if t.size < 2:
         raise ValueError("need at least two records to integrate work")
-    dt = float(np.median(np.diff(t)))
+    d = np.diff(t)
+    if not np.all(d > 0):
+        k = int(np.argmax(~(d > 0)))
+        raise ValueError(f"time_s must increase: record {k + 1} is at {t[k + 1]!r} s after {t[k]!r} s")
+    dt = float(np.median(d))
     power = np.asarray(speed_rpm, dtype=float) * np.asarray(torque_ftlb, dtype=float) / FTLB_RPM_PER_BHP
     return float(np.sum(np.clip(power, 0.0, None)) * dt / 3600.0)
 

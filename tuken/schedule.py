@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -172,14 +173,21 @@ def _split(line: str) -> list[str]:
         return [c.strip() for c in next(csv.reader([line]))]
     if ";" in line:
         return [c.strip() for c in line.split(";")]
+    if "\t" in line:                      # tab-separated: an empty field (motoring torque) is a field
+        return [c.strip() for c in line.split("\t")]
     return line.split()
 
 
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+
+
 def _number(text: str, src: str, lineno: int, what: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise CycleFileError(src, lineno, f"{what} is not a number: {text!r}") from None
+    text = text.strip()
+    if text.lower() in ("nan", "+nan", "-nan", "inf", "+inf", "-inf", "infinity", "+infinity", "-infinity"):
+        raise CycleFileError(src, lineno, f"{what} is {text!r} (NaN or infinite values are not allowed)")
+    if not _NUMBER.fullmatch(text):            # float() would read "5_0" as 50
+        raise CycleFileError(src, lineno, f"{what} is not a number: {text!r}")
+    value = float(text)
     if not math.isfinite(value):
         raise CycleFileError(src, lineno, f"{what} is {text!r} (NaN or infinite values are not allowed)")
     return value
@@ -262,6 +270,10 @@ def load_schedule(path: str | Path | None = None, *, expected_records: int | Non
             tq_text = col["torque_pct"].strip()
             if motoring:
                 torque = float("nan") if tq_text == "" else _number(tq_text, src, lineno, "torque_pct")
+                if torque > 0:
+                    raise CycleFileError(src, lineno, f"torque_pct {torque:g} % on a motoring row (motoring=1): a "
+                                                      f"closed-rack motoring record has no positive torque; leave "
+                                                      f"it empty, or set motoring=0")
             else:
                 if tq_text == "":
                     raise CycleFileError(src, lineno, "torque_pct is empty on a record that is not motoring")
@@ -275,7 +287,7 @@ def load_schedule(path: str | Path | None = None, *, expected_records: int | Non
             else:
                 motoring, torque = False, _number(tq_text, src, lineno, "torque %")
         if t != int(t):
-            raise CycleFileError(src, lineno, f"time must be a whole number of seconds, found {t:g}")
+            raise CycleFileError(src, lineno, f"time must be a whole number of seconds, found {t!r}")
         if rows and t <= rows[-1][0]:
             raise CycleFileError(src, lineno, f"time {t:g} s does not increase (previous {rows[-1][0]} s)")
         if not rows and t < 0:

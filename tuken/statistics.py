@@ -83,23 +83,32 @@ def regression(x, y, *, se_dof: str = "n-1") -> RegressionResult:
         raise ValueError("regression needs at least 3 points")
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
         raise ValueError("regression input contains NaN or infinite values")
-    dx = x - x.mean()
-    dy = y - y.mean()
-    sxx = float(dx @ dx)
-    syy = float(dy @ dy)
-    if sxx == 0.0:
-        raise ValueError("the reference x is constant: no regression line exists")
-    sxy = float(dx @ dy)
-    m = sxy / sxx
-    b = float(y.mean() - m * x.mean())
-    resid = y - (m * x + b)
+    big = f"regression overflows in double precision (values up to {max(np.max(np.abs(x)), np.max(np.abs(y))):.3g}); " \
+          "rescale x and y"
+    try:
+        with np.errstate(over="raise", invalid="raise"):
+            dx = x - x.mean()
+            dy = y - y.mean()
+            sxx = float(dx @ dx)
+            syy = float(dy @ dy)
+            sxy = float(dx @ dy)
+            if sxx == 0.0:
+                raise ValueError("the reference x is constant: no regression line exists")
+            m = sxy / sxx
+            b = float(y.mean() - m * x.mean())
+            resid = y - (m * x + b)
+            ss = float(resid @ resid)
+    except FloatingPointError:
+        raise ValueError(big) from None
+    if not all(math.isfinite(v) for v in (sxx, syy, sxy, m, b, ss)):
+        raise ValueError(big)
     if se_dof == "n-1":
         dof = n - 1
     elif se_dof == "n-2":
         dof = n - 2
     else:
         raise ValueError("se_dof must be 'n-1' (Eq 5.4) or 'n-2'")
-    se = math.sqrt(float(resid @ resid) / dof)
+    se = math.sqrt(ss / dof)
     r2 = (sxy * sxy) / (sxx * syy) if syy > 0 else 0.0
     return RegressionResult(m=m, b=b, se=se, r2=r2, n=n, se_dof=se_dof)
 

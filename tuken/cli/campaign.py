@@ -64,6 +64,8 @@ def _main(args) -> int:
 
     if args.n < 2:
         raise ValueError("-n must be at least 2 for a standard deviation")
+    from .run import check_seed
+    check_seed(args.seed)
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be at least 1, got {args.workers}")
     if args.out is not None:

@@ -12,7 +12,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--schedule", metavar="FILE", default=None,
                    help="a schedule file (project CSV or a copy of the CFR table); default: the shipped reconstruction")
     p.add_argument("--motoring", choices=("listing", "epa"), default="listing",
-                   help="closed-rack motoring torque rule (default: the listing's -20 ft-lb)")
+                   help="closed-rack motoring torque rule (default: the listing's -20 ft-lb); epa: interpolated "
+                        "between the motoring torques at idle and rated speed (give --motoring-torques)")
+    p.add_argument("--motoring-torques", metavar="IDLE,RATED", default=None,
+                   help="with --motoring epa: the engine's motoring torques at idle and rated speed (ft-lb, "
+                        "negative; the dissertation does not state them), e.g. --motoring-torques=-20,-45")
     p.add_argument("--plot", metavar="PNG", default=None, help="save the normalised and engine-unit trajectories")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=main)
@@ -43,8 +47,25 @@ def main(args) -> int:
     from ..cycle import JOHN_DEERE_4276T, denormalize, load_schedule
 
     plot_path = _plot_path(args.plot) if args.plot is not None else None
+    engine = JOHN_DEERE_4276T
+    mt = getattr(args, "motoring_torques", None)
+    if args.motoring == "epa":
+        if mt is None:
+            raise ValueError("--motoring epa needs --motoring-torques IDLE,RATED (ft-lb): the dissertation gives "
+                             "no motoring torques at idle and rated speed for the John Deere 4276T")
+        try:
+            idle, rated = (float(v) for v in mt.split(","))
+        except ValueError:
+            raise ValueError(f"--motoring-torques {mt!r}: expected two numbers IDLE,RATED (ft-lb)") from None
+        import math
+        if not all(math.isfinite(v) and -500.0 <= v <= 0.0 for v in (idle, rated)):
+            raise ValueError(f"--motoring-torques {mt!r}: motoring torques are -500..0 ft-lb")
+        import dataclasses
+        engine = dataclasses.replace(engine, motoring_idle_ftlb=idle, motoring_rated_ftlb=rated)
+    elif mt is not None:
+        raise ValueError("--motoring-torques applies to --motoring epa only")
     schedule = load_schedule(args.schedule)
-    cycle = denormalize(schedule, JOHN_DEERE_4276T, motoring=args.motoring)
+    cycle = denormalize(schedule, engine, motoring=args.motoring)
     s = schedule.summary()
     c = cycle.summary()
     out = {

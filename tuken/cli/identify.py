@@ -88,6 +88,8 @@ def _table(name: str, delay_name: str, res) -> str:
 
 def main(args) -> int:
     cell = getattr(args, "cell", "physical")
+    from .run import check_seed
+    check_seed(args.seed)
     try:
         out = run_identification(args.prefilter, args.seed, args.speed, not args.no_turbo, args.method, cell)
     except RuntimeError as exc:

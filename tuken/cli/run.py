@@ -131,8 +131,16 @@ def reference_cycle(args):
     return cycle
 
 
+def check_seed(value, name: str = "--seed") -> int:
+    """A seed for numpy's generators: a non-negative integer, else a one-line ValueError naming ``name``."""
+    if isinstance(value, bool) or int(value) != value or value < 0:
+        raise ValueError(f"{name} must be a non-negative integer (numpy seeds), got {value}")
+    return int(value)
+
+
 def check_args(args) -> None:
     """Every range and --out, before any work (a one-line ValueError naming the argument)."""
+    check_seed(args.seed)
     if args.out is not None:
         from ..hardware.journal import check_out_dir
         check_out_dir(args.out)

@@ -113,6 +113,8 @@ def main(args) -> int:
             return _fail(f"--strategies: unknown strategy {s!r}; choose from {', '.join(STRATEGY_NAMES)}")
     if len(set(strategies)) != len(strategies):
         return _fail("--strategies: a strategy is named twice")
+    if args.sample_seed < 0:
+        return _fail(f"--sample-seed must be a non-negative integer (numpy seeds), got {args.sample_seed}")
     if args.seeds < 1 or args.seeds > 10000:
         return _fail(f"--seeds must lie in 1..10000, got {args.seeds}")
     if args.workers is not None and args.workers < 1:

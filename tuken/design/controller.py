@@ -117,8 +117,11 @@ class RSTController:
             raise ValueError(f"mismatch_path must be 'reference' or 'feedback', got {mismatch_path!r}")
         if not u_min < u_max:
             raise ValueError(f"need u_min < u_max, got {u_min}, {u_max}")
-        if not du_max > 0 or deadband < 0:
-            raise ValueError("du_max must be > 0 and deadband >= 0")
+        if not du_max > 0 or not deadband >= 0 or not math.isfinite(deadband):
+            raise ValueError(f"du_max must be > 0 and deadband a finite value >= 0, got du_max={du_max!r}, "
+                             f"deadband={deadband!r}")
+        if not math.isfinite(u0):
+            raise ValueError(f"u0 (the operating point) must be finite, got {u0!r}")
         self.u_min, self.u_max = float(u_min), float(u_max)
         self.du_max, self.deadband = float(du_max), float(deadband)
         self.antiwindup = antiwindup
@@ -240,14 +243,17 @@ class RSTController:
         (``u_fb``, ``u_ff``, ``u_unlimited``, ``limited``, ``y_hat``, ``e_m``, ``frozen``,
         ``held``).
 
-        A NaN or infinite ``r``, ``y`` or ``d`` is a measurement fault: the sample is not
+        A NaN or infinite ``y`` or ``d`` is a measurement fault: the sample is not
         used (no history, integrator or Smith-model state changes), the previous applied
         value is held and counted (``n_held``, ``consecutive_held``); after ``max_hold``
         consecutive faulty samples ValueError is raised so that the caller stops safely.
         A NaN never enters the histories, so the controller recovers at the next good
-        sample.
+        sample.  A non-finite reference ``r`` is no measurement but the caller's error:
+        ValueError at once (holding the output would hide it).
         """
-        if not (math.isfinite(r) and math.isfinite(y) and math.isfinite(d)):
+        if not math.isfinite(r):
+            raise ValueError(f"RSTController.step: the reference r must be finite, got {r!r}")
+        if not (math.isfinite(y) and math.isfinite(d)):
             self.n_held += 1
             self.consecutive_held += 1
             if self.max_hold is not None and self.consecutive_held > self.max_hold:

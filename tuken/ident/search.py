@@ -140,6 +140,10 @@ def _validate(y, amplitude, step_index, h, models, max_delay_steps, method):
     if y.size < min_len:
         raise ValueError(f"record too short: {y.size} samples; need at least {min_len} for "
                          f"step_index={step_index}, max_delay_steps={max_delay_steps}")
+    big = float(np.max(np.abs(y)))
+    if big > 1e150:          # the sums of squares overflow: every candidate fails, silently
+        raise NoInformationError(f"y reaches {big:.3g}, beyond the estimator's floating-point range (its sums "
+                                 f"of squares overflow); rescale the record; no model identified")
     if np.ptp(y[int(step_index) - 1:]) == 0:
         raise NoInformationError("y is constant after the step: the record shows no response; "
                                  "no model identified")
