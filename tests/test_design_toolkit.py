@@ -132,7 +132,9 @@ def test_report_margins_agree_with_control_stability_margins(tau, integrator):
     # the report's own frequency-grid values
     assert d.report.modulus_margin == pytest.approx(sm, rel=2e-3)
     if np.isfinite(wgc) and wgc > 0:
-        assert d.report.delay_margin == pytest.approx(np.deg2rad(pm) / wgc, rel=2e-3)
+        # the crossover estimate; the exact discrete-time margin is whole samples (test_design_loop.py)
+        assert d.report.delay_margin_continuous == pytest.approx(np.deg2rad(pm) / wgc, rel=2e-3)
+        assert d.report.delay_margin <= d.report.delay_margin_continuous + d.report.h
 
 
 def test_feedforward_accepts_transfer_functions():

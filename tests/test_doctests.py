@@ -11,7 +11,8 @@ MODULES = [
     "tuken.poly",
     "tuken.ident._checks", "tuken.ident.models", "tuken.ident.pmf", "tuken.ident.rls",
     "tuken.ident.srivc", "tuken.ident.identify", "tuken.ident.discretize", "tuken.ident.search",
-    "tuken.ident.candidates", "tuken.ident.miso", "tuken.ident.experiments",
+    "tuken.ident.candidates", "tuken.ident.miso", "tuken.ident.experiments", "tuken.ident._fit",
+    "tuken.ident.validation",
     "tuken.design._discrete", "tuken.design.desired", "tuken.design.placement", "tuken.design.feedforward",
     "tuken.design.report", "tuken.design.smith", "tuken.design.controller", "tuken.design.safe", "tuken.design.dissertation",
 ]

@@ -23,7 +23,16 @@ from tuken.design.placement import (
                                     pole_placement,
                                     second_order_poles,
 )
-from tuken.design.report import DesignReport, StepResponse, closed_loop_step
+from tuken.design.report import (
+    DesignReport,
+    LoopReport,
+    MismatchScan,
+    StepResponse,
+    close_loop,
+    closed_loop_step,
+    first_destabilising_delay,
+    mismatch_scan,
+)
 from tuken.design.safe import (
                                     engine_design,
                                     parameters_reasonable,
@@ -36,6 +45,7 @@ from tuken.design.smith import SmithPredictor
 __all__ = [
     "DesiredModel", "SearchStep", "PolePlacementDesign", "desired_model", "pole_placement",
     "second_order_poles", "plant_polynomials", "DesignReport", "StepResponse", "closed_loop_step",
+    "LoopReport", "MismatchScan", "close_loop", "mismatch_scan", "first_destabilising_delay",
     "FeedforwardDesign", "feedforward", "zero_test", "SmithPredictor", "RSTController",
     "LoopSimulation", "simulate_loop", "safe_controller", "safe_feedforward", "safe_plant",
     "parameters_reasonable", "engine_design", "reproduce_equations",

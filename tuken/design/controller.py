@@ -215,6 +215,57 @@ class RSTController:
         if feedforward is not None:
             self._set_ff(feedforward)
 
+    def closed_loop(self, plant, h: float | None = None, *, gd=None):
+        """The loop this controller closes (its R, S, T, Smith model, mismatch path and
+        feedforward, the limits left out) around ``plant``, as a
+        :class:`~tuken.design.report.LoopReport`: poles, margins, ``implementable`` false when
+        the loop is unstable (:func:`tuken.design.report.close_loop`).
+
+        Parameters
+        ----------
+        plant : control.TransferFunction, control.StateSpace or (b, a[, delay_steps])
+            The "true" plant.
+        h : float, optional
+            Sampling period [s] (for a continuous plant or a polynomial one).
+        gd : optional
+            Disturbance path of the plant, for the feedforward transfer.
+
+        Returns
+        -------
+        LoopReport
+        """
+        from .report import close_loop
+        ff = None
+        if self._ff_num is not None:
+            ff = (self._ff_num, np.r_[1.0, self._ff_den], self._ff_delay)
+        return close_loop(self.R, self.S, self.T, plant, h, smith=self.smith, mismatch_path=self.mismatch_path,
+                          feedforward=ff, gd=gd)
+
+    def mismatch_scan(self, gains=None, extra_delays=None, plant=None, h: float | None = None):
+        """:func:`tuken.design.report.mismatch_scan` of this controller: the real loop over plant
+        gain factors and extra delays [samples] around ``plant`` (default: the Smith model).
+
+        Parameters
+        ----------
+        gains, extra_delays : array_like, optional
+            Gain factors and extra delays [samples].
+        plant : optional
+            Nominal plant (default: the Smith model ``b/a z^-k``).
+        h : float, optional
+            Sampling period [s].
+
+        Returns
+        -------
+        MismatchScan
+        """
+        from .report import mismatch_scan
+        if plant is None:
+            if self.smith is None:
+                raise ValueError("mismatch_scan needs a plant when the controller has no Smith model")
+            plant = (self.smith.b, self.smith.a, self.smith.delay)
+        return mismatch_scan(self.R, self.S, self.T, plant, h if h is not None else 1.0, gains, extra_delays,
+                             smith=self.smith, mismatch_path=self.mismatch_path)
+
     def reset(self):
         """Zero all histories and states."""
         for arr in (self._w, self._y, self._u, self._ua, self._d, self._ff):

@@ -161,6 +161,52 @@ class PolePlacementDesign:
         """Shortcut for ``report.implementable``."""
         return self.report.implementable
 
+    def closed_loop(self, plant, smith=None, *, mismatch_path: str = "reference", feedforward=None, gd=None):
+        """The real loop of this controller around ``plant`` (:func:`tuken.design.report.close_loop`):
+        poles, margins, ``implementable`` false when it is unstable.
+
+        Parameters
+        ----------
+        plant : control.TransferFunction, control.StateSpace or (b, a[, delay_steps])
+            The "true" plant (sampled at :attr:`h` when continuous).
+        smith : (b0, a0, k), SmithPredictor or None
+            Smith model of the controller (the delay-free design model and its delay).
+        mismatch_path, feedforward, gd
+            As :func:`~tuken.design.report.close_loop`.
+
+        Returns
+        -------
+        LoopReport
+        """
+        from .report import close_loop
+        return close_loop(self.R, self.S, self.T, plant, self.h, smith=smith, mismatch_path=mismatch_path,
+                          feedforward=feedforward, gd=gd, nominal=self.report)
+
+    def mismatch_scan(self, gains=None, extra_delays=None, smith=None, *, plant=None,
+                      mismatch_path: str = "reference"):
+        """Stability of the real loop over plant gain factors and extra delays
+        (:func:`tuken.design.report.mismatch_scan`; ``.plot()`` draws the map).
+
+        Parameters
+        ----------
+        gains, extra_delays : array_like, optional
+            Gain factors and extra delays [samples].
+        smith : (b0, a0, k) or None
+            Smith model; the nominal plant is then ``b0/a0 z^-k`` unless ``plant`` is given.
+        plant : optional
+            Nominal plant (default: the Smith model, else the design plant ``b/a``).
+        mismatch_path : "reference" or "feedback"
+
+        Returns
+        -------
+        MismatchScan
+        """
+        from .report import mismatch_scan
+        if plant is None:
+            plant = (self.b, self.a) if smith is None else (smith[0], smith[1], smith[2])
+        return mismatch_scan(self.R, self.S, self.T, plant, self.h, gains, extra_delays, smith=smith,
+                             mismatch_path=mismatch_path)
+
     @property
     def Am(self):
         return self.model.Am

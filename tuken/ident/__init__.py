@@ -12,7 +12,8 @@ Public API (see each docstring):
   :func:`convert_listing`, :func:`tustin`.
 * General records: :func:`identify` (any input, MISO, any ``(n, m)`` structure or a search,
   fixed or searched delay, automatic Poisson filter), :class:`Identification`,
-  :func:`simulate`, :func:`choose_lam`; structures :func:`resolve_structure`, :data:`PRESETS`.
+  :func:`simulate`, :func:`choose_lam`; residual tests :func:`validate`, :class:`Validation`,
+  :class:`IdentificationWarning`; structures :func:`resolve_structure`, :data:`PRESETS`.
 * One-shot identification: :func:`identify_step`, :class:`StepIdentification`,
   :class:`Candidate`, :func:`step_record`.
 * :func:`srivc` (refined instrumental variables), :class:`MISOEstimator` (streaming MISO
@@ -31,7 +32,7 @@ from .discretize import (
                   zoh,
 )
 from .experiments import monte_carlo, table_4_2_experiment, table_4_3_experiment
-from .identify import CRITERIA, IDENTIFY_METHODS, Identification, choose_lam, identify
+from .identify import CRITERIA, DEFAULT_CRITERION, IDENTIFY_METHODS, Identification, choose_lam, identify
 from .miso import EQ_4_35_THETA, MISOEstimator
 from .models import (
                   MODEL_STRUCTURES,
@@ -64,6 +65,7 @@ from .rls import (
 )
 from .search import METHODS, identify_step, step_record
 from .srivc import SRIVCResult, simulate, srivc, srivc_step
+from .validation import IdentificationWarning, Validation, validate
 
 __all__ = [
     "PoissonFilterBank", "PoissonFilterChain", "derivative_moment", "pmf_moments", "pmf_moments_loop",
@@ -72,7 +74,8 @@ __all__ = [
     "ud_pack", "ydstie_forgetting",
     "MODEL_STRUCTURES", "PRESETS", "miso_regression", "n_params", "resolve_structure", "siso_regression",
     "structure_name", "structure_of", "NoInformationError",
-    "Identification", "identify", "choose_lam", "CRITERIA", "IDENTIFY_METHODS", "simulate",
+    "Identification", "identify", "choose_lam", "CRITERIA", "DEFAULT_CRITERION", "IDENTIFY_METHODS", "simulate",
+    "Validation", "IdentificationWarning", "validate",
     "DiscreteModel", "convert_listing", "discretize", "listing_roots", "sampled_step_response", "tustin", "zoh",
     "Candidate", "StepIdentification", "METHODS", "identify_step", "step_record",
     "SRIVCResult", "srivc", "srivc_step", "EQ_4_35_THETA", "MISOEstimator",

@@ -16,10 +16,12 @@ from .pmf import pmf_moments, step_moments
 from .rls import UDRLS, batch_least_squares
 from .srivc import ModelView, _zoh_response, simulate
 
-__all__ = ["Identification", "choose_lam", "CRITERIA", "IDENTIFY_METHODS", "MIN_F"]
+__all__ = ["Identification", "choose_lam", "CRITERIA", "DEFAULT_CRITERION", "IDENTIFY_METHODS", "MIN_F"]
 
 
-CRITERIA = ("yic", "aic", "sse")
+CRITERIA = ("bic", "aicc", "aic", "yic", "sse")
+#: default of :func:`tuken.ident.identify` (``criterion``); the step front end keeps the listing's "sse"
+DEFAULT_CRITERION = "bic"
 IDENTIFY_METHODS = ("srivc", "pmf", "pmf-1991")
 #: F statistic of the fit below which a record carries no information (module docstring)
 MIN_F = 10.0
@@ -40,13 +42,19 @@ class Identification(ModelView):
         output-error information matrix sigma^2 (Psi^T Psi)^-1).
     sse : sum of squared simulation errors.  fit : 100 (1 - |y - yhat| / |y - mean y|) [%]
         (the "fit" of MATLAB's ``compare``).  r2 : 1 - SSE / sum(y - mean y)^2.
-    aic, yic : information criteria.  F : F statistic of the fit against "no response".
-    iterations, converged : of SRIVC (0 and True for the PMF methods).
+    aic, aicc, bic, yic : information criteria (``identify``'s module docstring).
+    F : F statistic of the fit against "no response".
+    iterations, converged : of SRIVC (0 and True for the PMF methods); ``converged`` says only
+        that the iteration converged, :attr:`validation` whether the model passes its tests.
     candidates : every structure fitted (for ``structure="search"``), the selected one
         included.  criterion : the selection criterion.  u, y : the record.
+    validation : :class:`~tuken.ident.Validation`, the residual tests (whiteness, independence
+        from the input, delay at the end of its grid).
 
     Examples
     --------
+    >>> import numpy as np
+    >>> from tuken.ident import identify, simulate
     >>> h = 0.05
     >>> u = np.sign(np.sin(0.5 * np.arange(400) * h))
     >>> res = identify(u, simulate([2.0], [1.0, 3.0, 2.0], h, u), h)
@@ -74,8 +82,11 @@ class Identification(ModelView):
     converged: bool
     u: np.ndarray = field(repr=False)
     y: np.ndarray = field(repr=False)
-    criterion: str = "yic"
+    criterion: str = DEFAULT_CRITERION
     candidates: tuple = field(default=(), repr=False)
+    aicc: float = float("nan")
+    bic: float = float("nan")
+    validation: object = field(default=None, repr=False)
 
     @property
     def model(self):
@@ -108,8 +119,28 @@ class Identification(ModelView):
         return (f"{self.structure} by {self.method}: num {f(self.num)}, den {f(self.den)}, "
                 f"delay {np.round(self.delay_s, 4)} s, fit {self.fit:.2f} %, YIC {self.yic:.3g}")
 
+    def residuals(self) -> np.ndarray:
+        """``y - yhat`` over the record."""
+        return self.y - self.simulate()
+
+    def summary(self) -> str:
+        """The model, its standard errors, the criteria and the residual tests, as text."""
+        lines = [self.describe()]
+        se = self.se
+        names = [f"a{i}" for i in range(1, self.den.size)] + [f"b{i}" for i in range(np.size(self.num))]
+        lines.append("  " + ", ".join(f"{k} = {v:.5g} +- {s:.2g}" for k, v, s in zip(names, self.theta, se)))
+        lines.append(f"  SSE {self.sse:.4g}, R2 {self.r2:.4f}, AIC {self.aic:.5g}, AICc {self.aicc:.5g}, "
+                     f"BIC {self.bic:.5g}, YIC {self.yic:.3g}; selected by {self.criterion!r}; "
+                     f"iteration {'converged' if self.converged else 'NOT converged'} ({self.iterations})")
+        if self.validation is not None:
+            lines.append("  " + self.validation.summary().replace("\n", "\n  "))
+        return "\n".join(lines)
+
     def __repr__(self) -> str:
-        return f"Identification({self.describe()})"
+        v = self.validation
+        tag = "" if v is None else (", validation passed" if v.passed else
+                                    f", VALIDATION FAILED: {'; '.join(v.notes[:1])}")
+        return f"Identification({self.describe()}{tag})"
 
 
 # ------------------------------------------------------------------ building blocks
@@ -332,6 +363,14 @@ def _sensitivity_P(num, den, h, U, y, delay, sse, ewin=None):
         return np.full((theta.size, theta.size), np.nan)
 
 
+def _info_criteria(N, sse, p):
+    """(AICc, BIC) of a model with ``p`` parameters and SSE ``sse`` over N samples:
+    AICc = AIC + 2 p (p + 1) / (N - p - 1), BIC = N ln(SSE/N) + p ln N."""
+    ll = N * np.log(max(sse, 1e-300) / N)
+    aicc = ll + 2 * p + 2 * p * (p + 1) / max(N - p - 1, 1)
+    return float(aicc), float(ll + p * np.log(N))
+
+
 def _measures(y, sse, theta, P, n_delay, ewin=None):
     """(fit %, r2, AIC, YIC, F) of a model with SSE ``sse`` over the samples ``ewin`` of y."""
     if ewin is not None:
@@ -364,7 +403,9 @@ def _result(U, y, h, nm, method, den, num, delay, sse, lam, its, conv, P=None, n
     num = np.atleast_2d(num)
     theta = np.r_[den[1:], np.ravel(num)]
     fit, r2, aic, yic, F = _measures(y, sse, theta, P, n_delay, ewin)
-    return dict(structure=nm, method=method, den=np.asarray(den, float),
+    n_win = y.size if ewin is None else int(np.sum(ewin))
+    aicc, bic = _info_criteria(n_win, sse, theta.size + n_delay)
+    return dict(aicc=aicc, bic=bic, structure=nm, method=method, den=np.asarray(den, float),
                 num=np.asarray(num[0] if U.shape[1] == 1 else num, float), delay_s=delay, h=h, lam=float(lam),
                 P=P, sse=float(sse), fit=fit, r2=r2, aic=aic, yic=yic, F=F, iterations=int(its),
                 converged=bool(conv))

@@ -32,7 +32,7 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
-from ..plant.blocks import zoh as _expm_blocks  # (e^{At}, int_0^t e^{As} ds B): the one state-space ZOH
+from ..plant.blocks import zoh as _zoh_blocks  # (e^{At}, int_0^t e^{As} ds B): the one state-space ZOH
 from ..poly import as_poly
 
 __all__ = [
@@ -46,6 +46,34 @@ __all__ = [
 ]
 
 _METHODS = ("zoh", "listing", "tustin")
+
+# The matrix exponentials of the ZOH depend only on the denominator (tf2ss gives A and B from it), and
+# the estimators filter several numerators through one denominator: they are kept, by the exact bytes
+# of their arguments, so a repeated call returns the very same arrays (results bit for bit unchanged).
+_CACHE: dict = {}
+_CACHE_MAX = 512
+
+
+def _memo(key, compute):
+    hit = _CACHE.get(key)
+    if hit is None:
+        if len(_CACHE) >= _CACHE_MAX:
+            _CACHE.pop(next(iter(_CACHE)))
+        hit = _CACHE[key] = compute()
+    return hit
+
+
+def _expm_blocks(A, B, t):
+    """:func:`tuken.plant.blocks.zoh`, memoised on the bytes of ``A``, ``B`` and ``t``."""
+    A = np.asarray(A, float)
+    B = np.asarray(B, float)
+    return _memo(("zoh", A.shape, B.shape, A.tobytes(), B.tobytes(), float(t)), lambda: _zoh_blocks(A, B, t))
+
+
+def _expm(M):
+    """``scipy.linalg.expm(M)``, memoised on the bytes of ``M``."""
+    M = np.asarray(M, float)
+    return _memo(("expm", M.shape, M.tobytes()), lambda: scipy.linalg.expm(M))
 
 
 def _tf_arrays(num, den):
@@ -181,7 +209,7 @@ def zoh(num, den, h: float, delay_s: float = 0.0):
     else:
         Phi_a, Gam_a = _expm_blocks(A, B, h - frac)   # e^{A(h-f)}, int_0^{h-f}
         _, Gam_f = _expm_blocks(A, B, frac)
-        Phi = scipy.linalg.expm(A * h)
+        Phi = _expm(A * h)
         Gb = Phi_a @ Gam_f
         # augmented state [x; w], w_k = u_(k-d-1); input v_k = u_(k-d)
         Aa = np.block([[Phi, Gb], [np.zeros((1, n)), np.zeros((1, 1))]])

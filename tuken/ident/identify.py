@@ -49,6 +49,8 @@ Data without information: a constant input, or an output the best model does not
 """
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import scipy.optimize
 
@@ -56,6 +58,7 @@ from ._checks import NoInformationError, finite_array, positive
 from ._fit import (  # noqa: F401  (CRITERIA, IDENTIFY_METHODS, MIN_F, Identification, choose_lam re-exported)
     _GENERAL,
     CRITERIA,
+    DEFAULT_CRITERION,
     IDENTIFY_METHODS,
     MIN_F,
     FitRules,
@@ -70,8 +73,9 @@ from ._fit import (  # noqa: F401  (CRITERIA, IDENTIFY_METHODS, MIN_F, Identific
 from .models import resolve_structure
 from .pmf import pmf_moments
 from .srivc import srivc, srivc_step
+from .validation import IdentificationWarning, validate
 
-__all__ = ["Identification", "identify", "choose_lam", "CRITERIA", "IDENTIFY_METHODS", "MIN_F"]
+__all__ = ["Identification", "identify", "choose_lam", "CRITERIA", "DEFAULT_CRITERION", "IDENTIFY_METHODS", "MIN_F"]
 
 
 def _fit_structure(U, y, h, nm, method, delay_mode, delays, lam, max_iter, rules=_GENERAL):
@@ -169,8 +173,8 @@ def _fit_structure(U, y, h, nm, method, delay_mode, delays, lam, max_iter, rules
 
 
 def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=None, lam=None,
-             criterion: str = "yic", *, max_order: int = 3, max_delay_s: float | None = None,
-             max_iter: int = 30, progress: bool = False) -> Identification:
+             criterion: str = DEFAULT_CRITERION, *, max_order: int = 3, max_delay_s: float | None = None,
+             max_iter: int = 30, progress: bool = False, warn: bool = True) -> Identification:
     """Identify a continuous-time model ``num(s)/den(s) e^{-delay_s s}`` from samples.
 
     Parameters
@@ -191,20 +195,24 @@ def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=No
         ``"search"`` (single input): delay grid 0..``max_delay_s`` and refinement.
     lam : float or None
         Poisson filter pole [rad/s]; None: chosen from the data (module docstring).
-    criterion : "yic" (default), "aic" or "sse"
-        Selection among structures.
+    criterion : "bic" (default), "aicc", "aic", "yic" or "sse"
+        Selection among structures (module docstring).
     max_order, max_delay_s : int, float
         Search ranges (``max_delay_s`` default: a quarter of the record).
     max_iter : int
         SRIVC iteration limit.
     progress : bool
         tqdm bar over the structures.
+    warn : bool
+        Raise :class:`~tuken.ident.IdentificationWarning` when the selected model fails its
+        residual tests (:mod:`tuken.ident.validation`); the tests are in ``.validation`` either way.
 
     Returns
     -------
     Identification
         ``.tf`` (control.TransferFunction, ``.tf.delay_s``), ``.tf_pade()``, ``.P``,
-        ``.se``, ``.fit``, ``.yic``, ``.plot()``, ``.candidates``.
+        ``.se``, ``.fit``, ``.bic``, ``.yic``, ``.plot()``, ``.candidates``, ``.validation``,
+        ``.summary()``.
 
     Raises
     ------
@@ -240,6 +248,8 @@ def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=No
         if np.ptp(U[:, k]) == 0:
             raise NoInformationError(f"u{'' if U.shape[1] == 1 else f'[:, {k}]'} is constant over the record: "
                                      "no excitation, nothing can be identified")
+    if np.ptp(y) == 0:
+        raise NoInformationError("y is constant over the record: no response, nothing can be identified")
     if lam is not None:
         lam = positive(lam, "lam")
     elif method == "pmf-1991":
@@ -266,6 +276,8 @@ def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=No
         dl = np.zeros(U.shape[1]) if delay_s is None else finite_array(delay_s, "delay_s")
         if dl.size not in (1, U.shape[1]) or np.any(dl < 0):
             raise ValueError(f"delay_s must be >= 0, one value or one per input, got {delay_s!r}")
+        if np.any(dl >= T - 10 * h):
+            raise ValueError(f"delay_s = {delay_s!r} s leaves less than 10 samples of the {T:g} s record")
         mode, delays = "fixed", np.broadcast_to(dl.ravel(), (U.shape[1],)).copy()
     it = structures
     if progress:
@@ -281,7 +293,8 @@ def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=No
             fits.append(Identification(u=u, y=y, criterion=criterion, **r))
     if not fits:
         raise NoInformationError("no structure gave a stable model of the record")
-    key = {"yic": lambda c: c.yic, "aic": lambda c: c.aic, "sse": lambda c: c.sse}[criterion]
+    key = {"yic": lambda c: c.yic, "aic": lambda c: c.aic, "aicc": lambda c: c.aicc, "bic": lambda c: c.bic,
+           "sse": lambda c: c.sse}[criterion]
     ok = [c for c in fits if np.isfinite(key(c))] or fits
     best = min(ok, key=key)
     if not best.F >= MIN_F:
@@ -290,4 +303,10 @@ def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=No
                                  "(pure noise, or a set-up that cannot fit the record, e.g. a fixed lam far "
                                  "from the plant's bandwidth)")
     object.__setattr__(best, "candidates", tuple(fits))
+    at_end = mode == "search" and float(best.delay_s) >= delays[-1] - 0.5 * h and delays[-1] > 0
+    val = validate(best.residuals(), U, delay_at_grid_end=at_end, method=method, scale=float(np.std(y)))
+    object.__setattr__(best, "validation", val)
+    if warn and not val.passed:
+        warnings.warn(f"identify: the {best.structure} model {val.describe()}; "
+                      + "; ".join(val.notes), IdentificationWarning, stacklevel=2)
     return best

@@ -23,10 +23,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 import scipy.signal
 
 from ._checks import finite_array, finite_scalar, positive
-from .discretize import zoh
+from .discretize import _expm, zoh
 from .models import resolve_structure
 
 __all__ = ["SRIVCResult", "srivc", "srivc_step", "simulate"]
@@ -149,7 +150,16 @@ def _zoh_response(num, den, h, delay, u):
 
 
 def _foh_filter(num, den, h, y):
-    numd, dend, _ = scipy.signal.cont2discrete((num, den), h, method="foh")
+    """``num/den`` sampled with a first-order hold applied to ``y``: the operations of
+    ``scipy.signal.cont2discrete((num, den), h, method="foh")``, with its matrix exponential
+    memoised (it depends on ``den`` only), so the result is the same to the last bit."""
+    a, b, c, d = scipy.signal.tf2ss(num, den)
+    n, m = a.shape[0], b.shape[1]
+    em_upper = scipy.linalg.block_diag(np.block([a, b]) * h, np.eye(m))
+    em = np.block([[em_upper], [np.zeros((m, n + 2 * m))]])
+    ms = _expm(em)
+    ms11, ms12, ms13 = ms[:n, 0:n], ms[:n, n:n + m], ms[:n, n + m:]
+    numd, dend = scipy.signal.ss2tf(ms11, ms12 - ms13 + ms11 @ ms13, c, d + c @ ms13)
     return scipy.signal.lfilter(np.ravel(numd), dend, y)
 
 
