@@ -44,3 +44,14 @@ def test_identify_tables_layout():
 def test_identify_rejects_bad_prefilter():
     with pytest.raises(ValueError):
         _run(["--prefilter", "-1"])
+
+
+def test_identify_offers_methods_and_criteria():
+    rc, out = _run(["--json", "--seed", "1", "--criterion", "bic"])
+    assert rc == 0
+    doc = json.loads(out)
+    assert doc["criterion"] == "bic" and doc["method"] == "pmf"
+    with pytest.raises(SystemExit):
+        _run(["--criterion", "largest"])
+    with pytest.raises(SystemExit):
+        _run(["--method", "arx"])

@@ -123,16 +123,18 @@ def test_automatic_filter_handles_0p5_to_50_rad_s(wn):
         assert 2.0 / (n * h) <= r.lam <= 1.0 / h
 
 
-def test_yic_picks_the_right_order():
-    picks_yic, picks_sse = [], []
+def test_bic_and_yic_pick_the_right_order():
+    picks_bic, picks_yic, picks_sse = [], [], []
     for s in range(4):
         u = np.repeat(np.random.default_rng(s).choice([-1.0, 1.0], 121), 5)[:600]
         y0 = simulate([2.0], [1.0, 3.0, 2.0], 0.05, u)
         y = y0 + np.random.default_rng(100 + s).normal(0, 0.1 * np.std(y0), 600)
-        r = identify(u, y, 0.05, structure="search")
-        picks_yic.append(r.structure)
+        r = identify(u, y, 0.05, structure="search", warn=False)
+        assert r.criterion == "bic"
+        picks_bic.append(r.structure)
+        picks_yic.append(min(r.candidates, key=lambda c: c.yic).structure)
         picks_sse.append(min(r.candidates, key=lambda c: c.sse).structure)
-    assert picks_yic == [(2, 0)] * 4
+    assert picks_bic == [(2, 0)] * 4 and picks_yic == [(2, 0)] * 4
     assert any(p != (2, 0) for p in picks_sse)      # SSE prefers the larger models
 
 
@@ -185,7 +187,7 @@ def test_identify_bad_arguments():
     with pytest.raises(ValueError, match="method"):
         identify(u, y, H, method="arx")
     with pytest.raises(ValueError, match="criterion"):
-        identify(u, y, H, criterion="bic")
+        identify(u, y, H, criterion="hqc")
     with pytest.raises(ValueError, match="structure"):
         identify(u, y, H, structure="all")
     with pytest.raises(ValueError, match="same number of samples"):

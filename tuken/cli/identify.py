@@ -26,7 +26,11 @@ def add_parser(subparsers):
     p.add_argument("--seed", type=int, default=0, help="noise seed")
     p.add_argument("--speed", type=float, default=1200.0, help="base speed, rpm (IDENT: 1200)")
     p.add_argument("--no-turbo", action="store_true", help="turbocharger removed (Section 6.6)")
-    p.add_argument("--method", default="pmf", help="identification method of tuken.ident.identify_step")
+    p.add_argument("--method", default="pmf", choices=("pmf", "pmf-1991", "srivc"),
+                   help="estimator of tuken.ident.identify_step: pmf (default), pmf-1991 (the listing) or srivc")
+    p.add_argument("--criterion", default="sse", choices=("sse", "bic", "aicc", "aic", "yic"),
+                   help="selection among the six models: sse (the listing's least SSE, default), bic, aicc, "
+                        "aic or yic")
     p.add_argument("--cell", choices=("physical", "identified"), default="physical",
                    help="simulated cell: the physical model (default) or the dissertation's identified models")
     p.add_argument("--json", action="store_true", help="print JSON instead of tables")
@@ -43,9 +47,10 @@ def _cand(c) -> dict:
 
 
 def run_identification(prefilter: float = 1.45, seed: int = 0, speed_rpm: float = 1200.0, turbocharged: bool = True,
-                       method: str = "pmf", cell: str = "physical"):
+                       method: str = "pmf", cell: str = "physical", criterion: str = "sse"):
     """Run the step tests and identify them; returns ``{"throttle": res, "speed": res}``.
-    ``cell``: ``"physical"`` or ``"identified"`` (``SimulatedTestCell(model=...)``)."""
+    ``cell``: ``"physical"`` or ``"identified"`` (``SimulatedTestCell(model=...)``); ``method`` and
+    ``criterion``: of :func:`tuken.ident.identify_step` (``"sse"``: the listing's rule)."""
     from tuken.hardware import SafetyStop, SimulatedTestCell
     from tuken.ident import identify_step
 
@@ -62,8 +67,14 @@ def run_identification(prefilter: float = 1.45, seed: int = 0, speed_rpm: float 
             rt, rs = tc.step_tests(100, 100, speed_rpm=speed_rpm)
     except SafetyStop as exc:
         raise RuntimeError(f"the step tests stopped the cell safely: {exc}") from None
-    return {"throttle": identify_step(rt.y, rt.amplitude, step_index=rt.step_index, h=rt.h, method=method),
-            "speed": identify_step(rs.y, rs.amplitude, step_index=rs.step_index, h=rs.h, method=method)}
+    return {"throttle": identify_step(rt.y, rt.amplitude, step_index=rt.step_index, h=rt.h, method=method,
+                                      criterion=criterion),
+            "speed": identify_step(rs.y, rs.amplitude, step_index=rs.step_index, h=rs.h, method=method,
+                                   criterion=criterion)}
+
+
+_CRITERION_NAMES = {"sse": "minimum SSE", "bic": "minimum BIC", "aicc": "minimum AICc", "aic": "minimum AIC",
+                    "yic": "minimum YIC"}
 
 
 def _table(name: str, delay_name: str, res) -> str:
@@ -76,7 +87,7 @@ def _table(name: str, delay_name: str, res) -> str:
         mark = "*" if res.best is not None and c.model == res.best.model else " "
         lines.append(f"{c.model:>3}{mark} {len(c.den) - 1:>2} {c.delay_s:5.2f} {f(a[0])} {f(a[1])} {f(a[2])} "
                      f"{f(b[0])} {f(b[1])} {f(b[2])} {c.sse:9.0f}")
-    lines.append("  * selected (minimum SSE)")
+    lines.append(f"  * selected ({_CRITERION_NAMES.get(res.criterion, res.criterion)})")
     lines.append("")
     lines.append(f"{'Case':>4}  {'pole locations':40s} {'zero locations'}")
     for c in res.candidates:
@@ -89,19 +100,22 @@ def _table(name: str, delay_name: str, res) -> str:
 def main(args) -> int:
     cell = getattr(args, "cell", "physical")
     try:
-        out = run_identification(args.prefilter, args.seed, args.speed, not args.no_turbo, args.method, cell)
+        out = run_identification(args.prefilter, args.seed, args.speed, not args.no_turbo, args.method, cell,
+                                 getattr(args, "criterion", "sse"))
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     if args.json:
-        doc = {"prefilter_rad_s": args.prefilter, "seed": args.seed, "cell": cell}
+        doc = {"prefilter_rad_s": args.prefilter, "seed": args.seed, "cell": cell, "method": args.method,
+               "criterion": getattr(args, "criterion", "sse")}
         for k, res in out.items():
             doc[k] = {"selected": None if res.best is None else _cand(res.best),
                       "candidates": [_cand(c) for c in res.candidates]}
         json.dump(doc, sys.stdout, indent=1)
         sys.stdout.write("\n")
     else:
-        print(f"simulated cell ({cell}), prefilter {args.prefilter} rad/s, seed {args.seed}")
+        print(f"simulated cell ({cell}), prefilter {args.prefilter} rad/s, seed {args.seed}, method {args.method}, "
+              f"criterion {getattr(args, 'criterion', 'sse')}")
         print(_table("Throttle-load torque system (as Tables 6.1/6.2)", "T_f", out["throttle"]))
         print()
         print(_table("Reference speed-load torque system (as Tables 6.3/6.4)", "T_d", out["speed"]))

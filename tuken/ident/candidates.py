@@ -9,7 +9,10 @@ from .discretize import sampled_step_response
 from .models import resolve_structure, structure_name
 from .srivc import ModelView
 
-__all__ = ["Candidate", "StepIdentification"]
+__all__ = ["Candidate", "StepIdentification", "STEP_CRITERIA"]
+
+#: selection rules of :func:`tuken.ident.identify_step` (``"sse"``: the listing's, its default)
+STEP_CRITERIA = ("sse", "bic", "aicc", "aic", "yic")
 
 
 
@@ -26,7 +29,7 @@ class Candidate(ModelView):
     valid : False if the candidate was rejected (listing: a parameter <= 0; default
         methods: unstable or failed).  theta : ``[a1..an, b1..]`` (listing order).
     method, h, n_window : method name, sampling period, error-window length.
-    aic, yic : information criteria (NaN if not computed); see ``identify_step``.
+    aic, yic, bic, aicc : information criteria (NaN if not computed); see ``identify_step``.
     iterations : SRIVC iterations (0 for the PMF methods).
     P : covariance estimate of :attr:`theta` (SRIVC's, else the output-error one; None if
         rejected); ``se`` its standard errors.  fit, r2, F : fit measures of
@@ -58,6 +61,8 @@ class Candidate(ModelView):
     fit: float = float("nan")
     r2: float = float("nan")
     F: float = float("nan")
+    bic: float = float("nan")
+    aicc: float = float("nan")
 
     @property
     def order(self) -> int:
@@ -214,13 +219,28 @@ class StepIdentification:
         raise KeyError(f"model {model} was not identified")
 
     def select(self, criterion: str = "sse") -> Candidate | None:
-        """Best valid candidate by ``"sse"``, ``"aic"`` or ``"yic"`` (smallest wins)."""
-        if criterion not in ("sse", "aic", "yic"):
-            raise ValueError(f"criterion must be 'sse', 'aic' or 'yic', got {criterion!r}")
+        """Best valid candidate by ``"sse"``, ``"bic"``, ``"aicc"``, ``"aic"`` or ``"yic"`` (smallest wins)."""
+        if criterion not in STEP_CRITERIA:
+            raise ValueError(f"criterion must be one of {STEP_CRITERIA}, got {criterion!r}")
         ok = [c for c in self.candidates if c.valid and np.isfinite(getattr(c, criterion))]
         if not ok:
             return None
         return min(ok, key=lambda c: getattr(c, criterion))
+
+    @property
+    def validation(self):
+        """Residual tests of :attr:`best` over its error window (:func:`tuken.ident.validate`;
+        None when no model was selected).  Reported, never warned: the records of the cell carry
+        coloured noise by design, so the whiteness test fails on them as the listing's estimator
+        expects, and a step input gives the cross-correlation test no information."""
+        if self.best is None:
+            return None
+        lo, hi = self.window
+        sel = slice(max(int(lo) - 1, 0), int(hi) + 1)
+        e = (self.record - self.best.response(self.t, self.step_time, self.amplitude))[sel]
+        u = np.where(self.t >= self.step_time - 1e-12, self.amplitude, 0.0)[sel]
+        from .validation import validate
+        return validate(e, u, method=self.method, scale=float(np.std(self.record[sel])))
 
     def plot(self, models=None, ax=None):
         """Measured record and candidate responses (like Figs 6.1/6.2).  Returns the Figure."""

@@ -15,7 +15,7 @@ search over orders, a fixed or searched input delay, and three estimators:
     the dissertation's estimator: ZOH Poisson filters on both signals and the U-D
     recursive least squares of the listing (``rud``, P(0) = 1e10 I), lam = 1 unless given.
 
-Assumptions (stated, not checked): the input is held constant between samples (ZOH, as a
+Assumptions: the input is held constant between samples (ZOH, as a
 digital actuator command is); the system starts at rest, so subtract the operating point
 from ``u`` and ``y`` first (``y[0]`` and ``u[0]`` of a step test are usually that point).
 
@@ -39,9 +39,35 @@ Delay (``delay_s="search"``)
 
 Order selection (``structure="search"``)
     Every ``(n, m)`` with 1 <= n <= ``max_order``, 0 <= m < n is fitted; the selected one
-    minimises ``criterion``: ``"yic"`` (default; the Young information criterion of CONTSID,
-    which penalises badly defined parameters and so refuses over-parameterised models),
-    ``"aic"`` or ``"sse"`` (the listing's choice, which prefers the largest model).
+    minimises ``criterion`` (N samples, p parameters, the delay counted when it is searched):
+
+    ``"bic"`` (default)
+        BIC = N ln(SSE/N) + p ln N (Schwarz): consistent, i.e. it finds the true structure with
+        probability tending to one as N grows, and it gives the higher orders their due.  On
+        PRBS records of 1000 samples at 15 dB it picks (1,0), (2,1), (3,1) and (4,2) in all of
+        the seeds of ``tests/test_ident_structure.py`` (``benchmarks/ident_toolkit_mc.py``
+        prints the full tables).
+    ``"aicc"``, ``"aic"``
+        AIC = N ln(SSE/N) + 2 p and its small-sample correction AICc = AIC + 2 p (p+1)/(N-p-1):
+        they overfit a structure in about one record in ten.
+    ``"yic"``
+        the Young information criterion of CONTSID, ln(SSE/N / var y) + ln(mean_i P_ii/theta_i^2),
+        which penalises badly defined parameters; on its own it refuses the true model of a
+        higher-order plant (CONTSID reads it together with the fit R2_T): it underfits (3,1) and
+        (4,2) in every seed above.
+    ``"sse"``
+        the listing's least SSE (which prefers the largest model): what
+        :func:`~tuken.ident.identify_step`, and so the dissertation's reproductions, use.
+
+    The default was ``"yic"`` before (see ``CHANGELOG.md``).
+
+Validation
+    Every result carries ``.validation`` (:mod:`tuken.ident.validation`): residual whiteness
+    (Ljung-Box) and independence from the input (prewhitened cross-correlation), and whether a
+    searched delay sits at the end of its grid.  A model that fails (residuals correlated with
+    the input, or delay at the grid's end) says so in its repr and ``.summary()`` and raises an
+    :class:`~tuken.ident.IdentificationWarning` (``warn=False`` silences it).  ``converged``
+    says only that the SRIVC iteration converged.
 
 Data without information: a constant input, or an output the best model does not explain
 (F test of its fit against "no response", F < 10), raise

@@ -54,7 +54,7 @@ import numpy as np
 
 from ._checks import NoInformationError, finite_array, finite_scalar, positive
 from ._fit import MIN_F, FitRules, _pmf_ls, _result, choose_lam
-from .candidates import Candidate, StepIdentification
+from .candidates import STEP_CRITERIA, Candidate, StepIdentification
 from .discretize import convert_listing, sampled_step_response
 from .identify import _fit_structure
 from .models import MODEL_STRUCTURES, resolve_structure
@@ -154,7 +154,8 @@ def _step_input(N, step_index, amplitude):
 def _candidate(model, r, method, h, n_window):
     """:class:`Candidate` from the core's result fields ``r``."""
     return Candidate(model, r["num"], r["den"], float(r["delay_s"]), r["sse"], True, method, float(h), n_window,
-                     r["aic"], r["yic"], r["iterations"], P=r["P"], fit=r["fit"], r2=r["r2"], F=r["F"])
+                     r["aic"], r["yic"], r["iterations"], P=r["P"], fit=r["fit"], r2=r["r2"], F=r["F"],
+                     bic=r["bic"], aicc=r["aicc"])
 
 
 # ------------------------------------------------------------------- pmf and srivc
@@ -298,8 +299,9 @@ def identify_step(y, amplitude, step_index: int = 250, h: float = 0.02, models=(
         record by the rule of :mod:`tuken.ident.identify` (:func:`~tuken.ident.choose_lam`,
         second-order model over the delay grid) -- use it for plants much faster or slower
         than 1 rad/s.
-    criterion : how ``best`` is chosen among valid candidates: ``"sse"`` (the listing),
-        ``"aic"`` or ``"yic"``.
+    criterion : how ``best`` is chosen among valid candidates: ``"sse"`` (the listing's rule, the
+        default, which the dissertation's reproductions use), ``"bic"``, ``"aicc"``, ``"aic"`` or
+        ``"yic"`` (:func:`tuken.ident.identify`'s module docstring).
     refine_delay : refine each model's delay below the grid step (``"pmf"``/``"srivc"``).
     progress : show a tqdm bar.
 
@@ -318,8 +320,8 @@ def identify_step(y, amplitude, step_index: int = 250, h: float = 0.02, models=(
     (2, 0.4, array([3.8, 4.5, 6. ]))
     """
     y, models = _validate(y, amplitude, step_index, h, models, max_delay_steps, method)
-    if criterion not in ("sse", "aic", "yic"):
-        raise ValueError(f"criterion must be 'sse', 'aic' or 'yic', got {criterion!r}")
+    if criterion not in STEP_CRITERIA:
+        raise ValueError(f"criterion must be one of {STEP_CRITERIA}, got {criterion!r}")
     if lam is None:
         if method == "pmf-1991":
             lam = 1.0

@@ -21,9 +21,13 @@ Delay at the end of its grid
     a searched delay within half a sampling period of the largest delay tried: the search
     was probably cut off.
 
-A model *passes* when the cross-correlation test is not rejected at level ``alpha``
-(default 0.01) and the delay is not at the end of its grid.  :func:`tuken.ident.identify`
-raises :class:`IdentificationWarning` when it does not.  Ljung (1999), *System
+A model *passes* when neither test is rejected at level ``alpha`` (default 0.01) and the
+delay is not at the end of its grid.  :func:`tuken.ident.identify` raises
+:class:`IdentificationWarning` when it does not; a fit whose residuals are only coloured
+(independent of the input) keeps its estimates, and the warning says that its standard errors
+are not to be trusted and names the remedy, a noise model.  The step-test front end
+(:func:`tuken.ident.identify_step`, the dissertation's reproductions) reports the same tests
+without warning: the noise of the cell's records is coloured by design.  Ljung (1999), *System
 Identification*, Section 16.6; Box, Jenkins & Reinsel, Section 11.3 (prewhitening).
 """
 from __future__ import annotations
@@ -42,9 +46,9 @@ DEFAULT_ALPHA = 0.01
 
 
 class IdentificationWarning(UserWarning):
-    """An identified model fails its residual tests (residuals correlated with the input, or a
-    searched delay at the end of its grid): the model, its delay or its standard errors are not
-    to be trusted as they stand."""
+    """An identified model fails its residual tests (residuals correlated with the input or
+    coloured, or a searched delay at the end of its grid): the model, its delay or its standard
+    errors are not to be trusted as they stand."""
 
 
 def _acf(x, K):
@@ -143,7 +147,8 @@ class Validation:
 
     @property
     def passed(self) -> bool:
-        return bool(self.independent and not self.delay_at_grid_end)
+        """Independent of the input, white, and the delay inside its grid."""
+        return bool(self.independent and self.white and not self.delay_at_grid_end)
 
     def describe(self) -> str:
         """One line: passed or not, and the p values."""
@@ -251,7 +256,9 @@ def validate(residual, u, *, lags: int | None = None, alpha: float = DEFAULT_ALP
     if qp < alpha:
         nm = f" of {method!r}" if method else ""
         notes.append(f"residuals are coloured (Ljung-Box p = {qp:.2g}): the standard errors{nm} assume white "
-                     "noise and are too small; a noise model (method='rivcbj') estimates them under coloured noise")
+                     "noise and are then too small, and a searched delay is less certain than they say; "
+                     "calibrated errors need an estimator with a noise model (refined IV with a Box-Jenkins "
+                     "noise model, CONTSID's rivcbj), which tuken does not have yet")
     v = Validation(K, float(alpha), ree, np.array(ccf), q, qp, s_worst, p_worst, bool(delay_at_grid_end),
                    tuple(notes))
     object.__setattr__(v, "_n", N)
