@@ -1,6 +1,15 @@
 """Monte Carlo tables of tuken.ident.identify on CONTSID's demonstration systems.
 
 Run: .venv/bin/python benchmarks/ident_toolkit_mc.py [n_rao_garnier=100] [n_step=50]
+     .venv/bin/python benchmarks/ident_toolkit_mc.py structure [n_seeds=30] [n_seeds_delay_search=n_seeds]
+
+``structure``: the structure-selection rates of every criterion on the benchmark-like records
+of ``tests/test_ident_structure.py`` (PRBS, 1000 samples at h = 0.05 s, 15 dB white noise,
+delays drawn from 0-1 s, truth simulated by scipy on a grid 50 times finer; plants (1,0),
+(2,1), (3,1), (4,2)), ``structure="search", max_order=4``, with the delay known and searched
+(0-1.2 s); every criterion is applied to the same candidates.  Writes
+``ident_toolkit_mc_structure.json`` and a markdown table (``ident_toolkit_mc_structure.md``)
+next to this script.
 
 1. Rao-Garnier benchmark (4th-order denominator, 1st-order numerator), PRBS (10-bit
    maximum-length sequence, clock 5 samples, +-1), N = 4000, Ts = 0.01 s, SNR 10 dB,
@@ -43,7 +52,55 @@ def table(name, labels, truth, est, se, conv, secs):
     return dict(name=name, seeds=n, rows=rows, converged=int(np.sum(conv)), seconds_per_run=secs)
 
 
-if __name__ == "__main__":
+CRITERIA_SHOWN = ("bic", "aicc", "aic", "yic", "sse")
+
+
+def structure_tables(n_seeds, n_search):
+    import warnings
+
+    from test_ident_structure import PLANTS, benchmark_record
+
+    from tuken.ident import IdentificationWarning
+    rows = []
+    for mode, n in (("known delay", n_seeds), ("delay searched", n_search)):
+        for nm in PLANTS:
+            hits = {c: 0 for c in CRITERIA_SHOWN}
+            derr, secs, warned = [], 0.0, 0
+            for s in range(n):
+                u, y, td = benchmark_record(nm, 1000 + s)
+                t0 = time.perf_counter()
+                with warnings.catch_warnings(record=True) as w:
+                    warnings.simplefilter("always", IdentificationWarning)
+                    r = identify(u, y, 0.05, structure="search", max_order=4,
+                                 delay_s="search" if mode == "delay searched" else td, max_delay_s=1.2)
+                warned += any(issubclass(x.category, IdentificationWarning) for x in w)
+                secs += time.perf_counter() - t0
+                for c in CRITERIA_SHOWN:
+                    best = min((k for k in r.candidates if np.isfinite(getattr(k, c))), key=lambda k: getattr(k, c))
+                    hits[c] += best.structure == nm
+                derr.append(abs(float(r.delay_s) - td))
+            row = dict(mode=mode, structure=list(nm), seeds=n, rates={c: hits[c] / n for c in CRITERIA_SHOWN},
+                       median_abs_delay_error_s=float(np.median(derr)), max_abs_delay_error_s=float(np.max(derr)),
+                       warned=warned, seconds_per_run=secs / n)
+            rows.append(row)
+            print(mode, nm, n, {c: f"{100 * v:.0f} %" for c, v in row["rates"].items()}, flush=True)
+    md = ["| delay | true (n, m) | seeds | " + " | ".join(c.upper() for c in CRITERIA_SHOWN)
+          + " | median abs delay error of the BIC pick (s) | warned | s/run |",
+          "|---|---|---|" + "---|" * len(CRITERIA_SHOWN) + "---|---|---|"]
+    for r in rows:
+        md.append(f"| {r['mode']} | {tuple(r['structure'])} | {r['seeds']} | "
+                  + " | ".join(f"{100 * r['rates'][c]:.0f} %" for c in CRITERIA_SHOWN)
+                  + f" | {r['median_abs_delay_error_s']:.3g} | {r['warned']} | {r['seconds_per_run']:.1f} |")
+    here = pathlib.Path(__file__)
+    here.with_name("ident_toolkit_mc_structure.json").write_text(json.dumps(rows, indent=1) + "\n")
+    here.with_name("ident_toolkit_mc_structure.md").write_text("\n".join(md) + "\n")
+    print("\n".join(md))
+
+
+if __name__ == "__main__" and len(sys.argv) > 1 and sys.argv[1] == "structure":
+    n1 = int(sys.argv[2]) if len(sys.argv) > 2 else 30
+    structure_tables(n1, int(sys.argv[3]) if len(sys.argv) > 3 else n1)
+elif __name__ == "__main__":
     n_rg = int(sys.argv[1]) if len(sys.argv) > 1 else 100
     n_st = int(sys.argv[2]) if len(sys.argv) > 2 else 50
     out = []

@@ -126,3 +126,16 @@ def test_closed_loop_takes_python_control_plants():
     assert lss.stable
     with pytest.raises(ValueError, match="plant"):
         d.closed_loop((b0,))
+
+
+def test_pole_placement_takes_state_space_and_says_what_a_biproper_plant_lacks():
+    g = control.tf([2.0], [1.0, 1.0])
+    g.delay_s = 0.2
+    ss = control.tf2ss(g)
+    ss.delay_s = 0.2
+    d_tf = pole_placement(g, h=0.1, tau=0.3)
+    d_ss = pole_placement(ss, h=0.1, tau=0.3)
+    np.testing.assert_allclose(d_ss.R, d_tf.R, rtol=1e-9)
+    np.testing.assert_allclose(d_ss.S, d_tf.S, rtol=1e-9)
+    with pytest.raises(ValueError, match=r"strictly proper.*deg b = 1 >= deg a = 1.*biproper"):
+        pole_placement([1.0, 0.5], [1.0, -0.5], 0.1, tau=0.3)

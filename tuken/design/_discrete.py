@@ -111,8 +111,9 @@ def plant_polynomials(plant, h=None):
 
     Parameters
     ----------
-    plant : control.TransferFunction
-        SISO plant, discrete or continuous (continuous: ``h`` required).
+    plant : control.TransferFunction or control.StateSpace
+        SISO plant, discrete or continuous (continuous: ``h`` required); a state-space plant is
+        converted by ``control.ss2tf`` (its ``delay_s`` attribute, if any, kept).
     h : float, optional
         Sampling period [s] for a continuous plant or a discrete one with ``dt=True``.
 
@@ -139,8 +140,13 @@ def plant_polynomials(plant, h=None):
     >>> h, d, np.round(a, 4)
     (0.5, 2, array([ 1.    , -0.6065,  0.    ]))
     """
+    if isinstance(plant, control.StateSpace):
+        delay_attr = getattr(plant, "delay_s", None)
+        plant = control.ss2tf(plant)
+        if delay_attr is not None:
+            plant.delay_s = delay_attr
     if not isinstance(plant, control.TransferFunction):
-        raise TypeError(f"plant must be a control.TransferFunction, got {type(plant).__name__}")
+        raise TypeError(f"plant must be a control.TransferFunction or StateSpace, got {type(plant).__name__}")
     if plant.ninputs != 1 or plant.noutputs != 1:
         raise ValueError("plant must be single-input single-output")
     num = np.asarray(plant.num[0][0], float)

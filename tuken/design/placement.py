@@ -308,8 +308,10 @@ def _validate_plant(b, a, h, tau, am):
                          f"[1e-12, 1e12]): rescale the plant's units before designing")
     if len(b) >= len(a):
         raise ValueError(
-            f"the delay-free plant must be strictly proper (deg b = {len(b) - 1} < "
-            f"deg a = {len(a) - 1}); a ZOH-sampled plant always is")
+            f"the plant must be strictly proper (deg b < deg a), got deg b = {len(b) - 1} >= deg a = "
+            f"{len(a) - 1}: a biproper plant (a direct feedthrough, e.g. the ZOH sampling of a continuous "
+            "plant with deg num = deg den) cannot be placed; include the one-sample computational delay "
+            "(multiply a by z)")
     if not (isinstance(h, (int, float, np.floating)) and np.isfinite(h) and h > 0):
         raise ValueError(f"sampling period h must be a positive number of seconds, got {h}")
     if am is None and not (isinstance(tau, (int, float, np.floating))
@@ -327,7 +329,7 @@ def pole_placement(b, a=None, h: float | None = None, tau: float | None = 0.25, 
 
     Parameters
     ----------
-    b, a : array_like, or b a ``control.TransferFunction`` and a None
+    b, a : array_like, or b a ``control.TransferFunction`` or ``control.StateSpace`` and a None
         Delay-free z-domain plant ``B(z)/A(z)``, descending powers. ``a`` is normalised
         to monic if it is not; ``deg b < deg a`` is required.  Or the plant as a
         python-control ``TransferFunction``: discrete (``h`` = its ``dt``), or continuous
@@ -385,9 +387,9 @@ def pole_placement(b, a=None, h: float | None = None, tau: float | None = 0.25, 
     np.float64(1.0)
     """
     import control
-    if isinstance(b, control.TransferFunction):
+    if isinstance(b, (control.TransferFunction, control.StateSpace)):
         if a is not None:
-            raise TypeError("with a TransferFunction plant give the sampling period as h=..., not a")
+            raise TypeError("with a TransferFunction or StateSpace plant give the sampling period as h=..., not a")
         b, a, h, d = plant_polynomials(b, h)
         if d:
             a = np.concatenate([as_poly(a, "a"), np.zeros(d)])

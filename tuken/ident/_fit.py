@@ -264,6 +264,9 @@ class FitRules:
     srivc_tol : relative-change tolerance of SRIVC (:func:`tuken.ident.srivc`).
     srivc_if_better : keep an SRIVC iterate only if its SSE is below the PMF start's
         (the step front end) instead of whenever it is a stable model.
+    coarse_delays : search a delay grid of more than 40 delays coarse to fine (a grid of
+        step ``min(10, len/40)`` samples, then finer grids around the three best points, down
+        to one sample) instead of at every delay.
     step : None, or ``(t_step, amplitude)`` when the input is the step
         ``amplitude * 1(t - t_step)``: its Poisson moments and the model responses are then
         computed in closed form at any real delay (:func:`~tuken.ident.step_moments`,
@@ -283,9 +286,11 @@ class FitRules:
     srivc_tol: float = 1e-7
     srivc_if_better: bool = False
     step: tuple | None = None
+    coarse_delays: bool = False
 
 
-_GENERAL = FitRules()
+#: the rules of :func:`tuken.ident.identify`: a long delay grid is searched coarse to fine
+_GENERAL = FitRules(coarse_delays=True)
 
 
 def _input_moments(U, h, lam, n, delay, step=None):
@@ -307,19 +312,43 @@ def _model_sse(num, den, h, U, y, delay, ewin=None, step=None):
     return float(r @ r)
 
 
-def _grid_search(U, y, h, nm, lam, delays, n_grid=12, estimator="ls", rows=None, ewin=None, step=None):
+def _grid_search(U, y, h, nm, lam, delays, n_grid=12, estimator="ls", rows=None, ewin=None, step=None,
+                 coarse=False):
     """Best (lam, delay, den, num, sse, sses) of the PMF fit over the lam and integer-delay
-    grids (``sses``: the SSE at every delay of the grid, at the best lam).
+    grids (``sses``: the SSE at every delay of the grid, at the best lam; inf where not tried).
 
     Two stages (cost): every lam on a coarse delay grid (about 15 delays), then every delay
-    at the best lam."""
+    at the best lam (``coarse=True`` and more than 40 delays: coarse to fine, see
+    :class:`FitRules`)."""
     lams = list(_lam_grid(y.size, h, n_grid)) if lam is None else [lam]
     delays = list(delays)
     if len(lams) > 1 and len(delays) > 20:
-        coarse = delays[:: int(np.ceil(len(delays) / 15))]
-        lm = _grid(U, y, h, nm, lams, coarse, estimator, rows, ewin, step)[0]
-        return _grid(U, y, h, nm, [lm], delays, estimator, rows, ewin, step)
-    return _grid(U, y, h, nm, lams, delays, estimator, rows, ewin, step)
+        coarse_d = delays[:: int(np.ceil(len(delays) / 15))]
+        lm = _grid(U, y, h, nm, lams, coarse_d, estimator, rows, ewin, step)[0]
+        lams = [lm]
+    if not coarse or len(delays) <= 40:
+        return _grid(U, y, h, nm, lams, delays, estimator, rows, ewin, step)
+    n = len(delays)
+    sses = np.full(n, np.inf)
+    done = np.zeros(n, bool)
+    best = None
+    stride = int(max(1, min(10, n // 40)))
+    idx = set(range(0, n, stride)) | {n - 1}
+    while True:
+        todo = sorted(i for i in idx if not done[i])
+        if todo:
+            r = _grid(U, y, h, nm, lams, [delays[i] for i in todo], estimator, rows, ewin, step)
+            sses[todo] = r[5]
+            done[todo] = True
+            if best is None or r[4] < best[4]:
+                best = r
+        if stride == 1:
+            break
+        top = np.argsort(sses)[:3]
+        new = max(1, stride // 4)
+        idx = {j for i in top for j in range(max(0, i - stride), min(n, i + stride + 1), new)}
+        stride = new
+    return best[:5] + (sses,)
 
 
 def _grid(U, y, h, nm, lams, delays, estimator, rows=None, ewin=None, step=None):

@@ -120,7 +120,8 @@ def _fit_structure(U, y, h, nm, method, delay_mode, delays, lam, max_iter, rules
     estimator = "rud" if method == "pmf-1991" else "ls"
     hold = "foh" if estimator == "ls" else "zoh"
     lam_used, d0, den, num, sse, sse_grid = _grid_search(U, y, h, nm, lam, grid if delay_mode == "search" else [0.0],
-                                                         estimator=estimator, rows=rows, ewin=ewin, step=step)
+                                                         estimator=estimator, rows=rows, ewin=ewin, step=step,
+                                                         coarse=rules.coarse_delays)
     if delay_mode == "fixed":
         # exact (fractional / per-input) delays: PMF fit at the given delay(s)
         dl = np.broadcast_to(np.asarray(delays, float), (r_in,))
