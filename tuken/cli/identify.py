@@ -26,7 +26,11 @@ def add_parser(subparsers):
     p.add_argument("--seed", type=int, default=0, help="noise seed")
     p.add_argument("--speed", type=float, default=1200.0, help="base speed, rpm (IDENT: 1200)")
     p.add_argument("--no-turbo", action="store_true", help="turbocharger removed (Section 6.6)")
-    p.add_argument("--method", default="pmf", help="identification method of tuken.ident.identify_step")
+    p.add_argument("--config", choices=("listing", "robust"), default="listing",
+                   help="the configuration whose estimator identifies the records: listing (default: pmf-1991, "
+                        "IDENT/parest/tmodel1-6 to the letter) or robust (pmf)")
+    p.add_argument("--method", default=None, choices=("pmf", "pmf-1991", "srivc"),
+                   help="identification method of tuken.ident.identify_step instead of the configuration's")
     p.add_argument("--cell", choices=("physical", "identified"), default="physical",
                    help="simulated cell: the physical model (default) or the dissertation's identified models")
     p.add_argument("--json", action="store_true", help="print JSON instead of tables")
@@ -43,11 +47,15 @@ def _cand(c) -> dict:
 
 
 def run_identification(prefilter: float = 1.45, seed: int = 0, speed_rpm: float = 1200.0, turbocharged: bool = True,
-                       method: str = "pmf", cell: str = "physical"):
+                       method: str | None = None, cell: str = "physical", config: str = "listing"):
     """Run the step tests and identify them; returns ``{"throttle": res, "speed": res}``.
-    ``cell``: ``"physical"`` or ``"identified"`` (``SimulatedTestCell(model=...)``)."""
+    ``cell``: ``"physical"`` or ``"identified"`` (``SimulatedTestCell(model=...)``); ``method``:
+    the estimator (default: ``config``'s, :mod:`tuken.strategies.config`)."""
     from tuken.hardware import SafetyStop, SimulatedTestCell
     from tuken.ident import identify_step
+    from tuken.strategies import get_config
+
+    method, ident_opts = get_config(config).identification(method)
 
     from .run import check_prefilter
     check_prefilter(prefilter)
@@ -62,8 +70,10 @@ def run_identification(prefilter: float = 1.45, seed: int = 0, speed_rpm: float 
             rt, rs = tc.step_tests(100, 100, speed_rpm=speed_rpm)
     except SafetyStop as exc:
         raise RuntimeError(f"the step tests stopped the cell safely: {exc}") from None
-    return {"throttle": identify_step(rt.y, rt.amplitude, step_index=rt.step_index, h=rt.h, method=method),
-            "speed": identify_step(rs.y, rs.amplitude, step_index=rs.step_index, h=rs.h, method=method)}
+    return {"throttle": identify_step(rt.y, rt.amplitude, step_index=rt.step_index, h=rt.h, method=method,
+                                      **ident_opts),
+            "speed": identify_step(rs.y, rs.amplitude, step_index=rs.step_index, h=rs.h, method=method,
+                                   **ident_opts)}
 
 
 def _table(name: str, delay_name: str, res) -> str:
@@ -88,20 +98,25 @@ def _table(name: str, delay_name: str, res) -> str:
 
 def main(args) -> int:
     cell = getattr(args, "cell", "physical")
+    config = getattr(args, "config", "listing")
+    from tuken.strategies import get_config
+    method = get_config(config).identification(getattr(args, "method", None))[0]
     try:
-        out = run_identification(args.prefilter, args.seed, args.speed, not args.no_turbo, args.method, cell)
+        out = run_identification(args.prefilter, args.seed, args.speed, not args.no_turbo, method, cell, config)
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     if args.json:
-        doc = {"prefilter_rad_s": args.prefilter, "seed": args.seed, "cell": cell}
+        doc = {"prefilter_rad_s": args.prefilter, "seed": args.seed, "cell": cell, "config": config,
+               "estimator": method}
         for k, res in out.items():
             doc[k] = {"selected": None if res.best is None else _cand(res.best),
                       "candidates": [_cand(c) for c in res.candidates]}
         json.dump(doc, sys.stdout, indent=1)
         sys.stdout.write("\n")
     else:
-        print(f"simulated cell ({cell}), prefilter {args.prefilter} rad/s, seed {args.seed}")
+        print(f"simulated cell ({cell}), prefilter {args.prefilter} rad/s, seed {args.seed}; estimator {method} "
+              f"({config} configuration)")
         print(_table("Throttle-load torque system (as Tables 6.1/6.2)", "T_f", out["throttle"]))
         print()
         print(_table("Reference speed-load torque system (as Tables 6.3/6.4)", "T_d", out["speed"]))
