@@ -33,13 +33,13 @@ _S = {"SE": "se", "m": "m", "r2": "r2", "b": "b"}
 
 
 @cache
-def _cache(name: str, cell: str = "physical", config: str = "robust") -> dict:
+def _cache(name: str, cell: str = "physical", config: str | None = None) -> dict:
     """A cached campaign by its short name (``"one-shot"``, ``"fixed_prefilter6.5"``): the
-    scored tables read the physical cell under the ``"robust"`` configuration
-    (:data:`tuken.reproduce.ch6_1_self_tuning.SCORED_CONFIG`)."""
+    scored tables read the physical cell under the listing's configuration
+    (:data:`tuken.reproduce.ch6_1_runs.SCORED_CONFIG`; ``config`` None)."""
     from ..run import load_campaign_results
-    from .ch6_1_runs import book_cache_name
-    return load_campaign_results(book_cache_name(name, cell, config))
+    from .ch6_1_runs import SCORED_CONFIG, book_cache_name
+    return load_campaign_results(book_cache_name(name, cell, SCORED_CONFIG if config is None else config))
 
 
 # ----------------------------------------------------------------------------- both cells
