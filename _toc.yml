@@ -6,6 +6,7 @@ parts:
       - file: book/ch1_2_introduction
       - file: notebooks/ch3_system_modelling
       - file: notebooks/ch4_parameter_estimation
+      - file: notebooks/ch4_positivity_rule
       - file: notebooks/ch5_1_epa_cycle
       - file: notebooks/ch5_controller_design
       - file: notebooks/ch6_1_self_tuning

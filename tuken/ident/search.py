@@ -256,12 +256,15 @@ def _rud_fit(ymom, umom, n, m, last, p0):
     return np.r_[1.0, theta[:n]], theta[n:].reshape(1, m + 1)
 
 
-def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, filters, progress_cb=None):
+def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, filters, progress_cb=None,
+            positivity: bool = True):
     """One Fortran ``tmodelN``: returns (den, num, k, err, errs, b).
 
     Per candidate delay k the listing builds its own record (input stepped k samples after
     the step, output zeroed up to that sample); the fit is the core's PMF fit (U-D RLS over
-    the rows n+2 .. ``last``, P(0) = 1e10 I, 1e3 I in ``tmodel5``)."""
+    the rows n+2 .. ``last``, P(0) = 1e10 I, 1e3 I in ``tmodel5``).  ``positivity=False``
+    switches off the listing's rejection of a candidate with a parameter <= 0 (only for the
+    Chapter 4 lesson on what that rule does: :mod:`tuken.plots.ch4_positivity_rule`)."""
     n, m = MODEL_STRUCTURES[model]
     p0 = 1e3 if model == 5 else 1e10
     N = yb.size
@@ -282,7 +285,9 @@ def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, filters,
         if progress_cb:
             progress_cb()
         theta = np.r_[den[1:], num]
-        if np.any(theta <= 0.0):
+        if positivity and np.any(theta <= 0.0):
+            continue
+        if not np.all(np.isfinite(theta)):
             continue
         try:
             bz, az = convert_listing(theta, model, h)
