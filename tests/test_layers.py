@@ -3,8 +3,14 @@
 Every ``import`` and ``from ... import`` of every module of ``tuken`` (module level and inside
 functions, read from the source with :mod:`ast`, never by importing) must go to a module of the
 same layer entry or of a lower layer in :data:`LAYERS`; and the graph of modules has no cycle.
-A layer entry names a subpackage or module of ``tuken`` (``"plant"``, ``"plots.tables"``); a
+A layer entry names a subpackage or module of ``tuken`` (``"plant"``, ``"tables"``); a
 module belongs to the longest entry that is a prefix of its dotted name.
+
+The same holds for packages: the graph whose nodes are the top-level modules and subpackages of
+``tuken`` (``plots``, ``reproduce``, ``comparison``), with an arrow wherever a module of one imports a
+module of the other, has no cycle, and no layer entry splits a subpackage into two layers (a
+module ``plots.tables`` below ``comparison`` with ``plots`` above ``reproduce`` would be a circle
+between packages that the file-level checks do not see).
 """
 from __future__ import annotations
 
@@ -32,7 +38,7 @@ LAYERS = (
     ("strategies",),                                # the control strategies (Chapter 6)
     ("run",),                                       # one cycle, campaigns, the results cache
     ("study",),                                     # plant-variation studies
-    ("plots.tables",),                              # the comparison-table layout
+    ("tables",),                                    # the comparison-table layout (HTML, no data)
     ("comparison",),                                # printed-against-computed rows and their rules
     ("reproduce",),                                 # one function per reproduced table
     ("plots",),                                     # the book's figures
@@ -162,6 +168,65 @@ def import_cycles(root: Path = ROOT) -> list[list[str]]:
     return out
 
 
+def _top(name: str) -> str:
+    return name.split(".", 1)[0]
+
+
+def package_graph(root: Path = ROOT) -> dict[str, set[str]]:
+    """Top-level module or subpackage -> the top-level ones it imports (the root '' left out)."""
+    modules = _modules(root)
+    graph: dict[str, set[str]] = {}
+    for name, path in modules.items():
+        if not name:
+            continue
+        targets = {_top(t) for t in _imports(name, path, modules) if t}
+        graph.setdefault(_top(name), set()).update(targets - {_top(name)})
+    return graph
+
+
+def package_cycles(root: Path = ROOT) -> list[list[str]]:
+    """Cycles of :func:`package_graph` (strongly connected components of more than one node)."""
+    graph = package_graph(root)
+    index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(_full(c) for c in comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def split_packages(root: Path = ROOT) -> list[str]:
+    """Subpackages whose modules sit in more than one layer."""
+    modules = _modules(root)
+    ranks: dict[str, set[int]] = {}
+    for name in modules:
+        if name:
+            ranks.setdefault(_top(name), set()).add(_layer(name)[0])
+    return sorted(_full(p) for p, r in ranks.items() if len(r) > 1)
+
+
 def test_every_module_belongs_to_a_layer():
     for name in _modules():
         _layer(name)
@@ -186,6 +251,29 @@ def test_the_checks_see_an_upward_import_inside_a_function(tmp_path):
     bad = layer_violations(pkg)
     assert len(bad) == 1 and "tuken.cycle imports tuken.run, a higher layer" in bad[0]
     assert import_cycles(pkg) == [["tuken.cycle", "tuken.run"]]
+
+
+def test_no_import_cycle_between_packages():
+    cycles = package_cycles()
+    assert not cycles, "import cycles between packages:\n" + "\n".join(" <-> ".join(c) for c in cycles)
+
+
+def test_no_layer_entry_splits_a_package():
+    split = split_packages()
+    assert not split, f"packages whose modules sit in two layers of LAYERS: {split}"
+
+
+def test_the_package_checks_see_a_circle_the_file_checks_miss(tmp_path):
+    # the shape of 58048c7: comparison -> plots.tables; plots.figs -> reproduce -> comparison
+    pkg = tmp_path / "tuken"
+    for rel, text in {"__init__.py": "", "comparison.py": "from .plots.tables import f\n",
+                      "plots/__init__.py": "", "plots/tables.py": "def f():\n    pass\n",
+                      "plots/figs.py": "from ..reproduce import g\n",
+                      "reproduce/__init__.py": "from ..comparison import f\ng = f\n"}.items():
+        (pkg / rel).parent.mkdir(parents=True, exist_ok=True)
+        (pkg / rel).write_text(text)
+    assert import_cycles(pkg) == []                     # no cycle of files
+    assert package_cycles(pkg) == [["tuken.comparison", "tuken.plots", "tuken.reproduce"]]
 
 
 @pytest.mark.parametrize("entry", [e for layer in LAYERS for e in layer if e])

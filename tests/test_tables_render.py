@@ -1,9 +1,9 @@
-"""Layout of the comparison tables (tuken.plots.tables): compact, collapsed when long, no
+"""Layout of the comparison tables (tuken.tables): compact, collapsed when long, no
 engineering-note ids in the reader's text."""
 import re
 
-from tuken.plots.tables import COLLAPSE_AFTER, split_provenance
 from tuken.scorecard import Comparison, ComparisonTable
+from tuken.tables import COLLAPSE_AFTER, split_provenance
 
 
 def _visible(html):

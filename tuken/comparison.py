@@ -417,7 +417,7 @@ class ComparisonTable:
         return "\n".join(lines)
 
     def _repr_html_(self) -> str:
-        from .plots.tables import comparison_table_html
+        from .tables import comparison_table_html
         return comparison_table_html(self.title, self.rows, self.note, self.counts(), _fmt)
 
     def __str__(self) -> str:

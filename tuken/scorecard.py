@@ -37,8 +37,8 @@ from .comparison import (  # noqa: F401  (the rows and their rules, re-exported)
     welch,
 )
 from .memo import cache_dir, cached, source_hash
-from .plots.tables import scorecard_html
 from .reproduce import MODULES, all_tables
+from .tables import scorecard_html
 
 __all__ = ["Comparison", "ComparisonTable", "Scorecard", "STATUSES", "KINDS", "RULES", "TOTALS",
            "tolerance_cap", "capped", "welch", "campaign_mean", "campaign_sd", "monte_carlo", "collect_cached",

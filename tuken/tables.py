@@ -20,7 +20,7 @@ import re
 from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
 
-from ..reference import split_provenance  # noqa: F401  (re-exported)
+from .reference import split_provenance  # noqa: F401  (re-exported)
 
 __all__ = ["COLLAPSE_AFTER", "BADGE", "badge", "comparison_table_html", "scorecard_html"]
 
