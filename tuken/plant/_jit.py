@@ -1,0 +1,77 @@
+"""The compiled path's loader: numba's ``njit`` with ``cache=True`` and no ``fastmath``, or nothing.
+
+Every compiled kernel of the package (``tuken/plant/_kernels.py``, ``tuken/ident/_kernels.py``)
+is a one-to-one mirror of a Python block, and the Python block stays the reference.  When
+numba cannot be imported (not installed, an unsupported platform) or ``TUKEN_REFERENCE=1`` is
+set, :data:`AVAILABLE` is False, the kernels are never called and the reference path runs;
+the first hook that wanted the compiled path warns once (:func:`warn_unavailable`).
+
+Compiled machine code is cached on disk next to the sources (numba's ``__pycache__``, or
+``NUMBA_CACHE_DIR``): every later process -- pytest workers, notebook kernels, campaign
+workers -- loads it instead of compiling again, as long as the source file is unchanged.
+"""
+from __future__ import annotations
+
+import os
+import warnings
+
+__all__ = ["AVAILABLE", "njit", "enabled", "warn_unavailable", "REASON"]
+
+REASON = ""
+try:                                    # pragma: no branch
+    if os.environ.get("TUKEN_REFERENCE", "") not in ("", "0"):
+        raise ImportError("TUKEN_REFERENCE is set")
+    import numba as _numba
+    AVAILABLE = True
+except Exception as exc:                 # ImportError, or a broken llvmlite
+    _numba = None
+    AVAILABLE = False
+    REASON = f"{type(exc).__name__}: {exc}"
+
+_warned = [False]
+
+
+def njit(fn):
+    """``numba.njit(cache=True)`` (no fastmath: the kernels must give the reference's bits),
+    or the plain Python function when numba is not available.
+
+    Parameters
+    ----------
+    fn : callable
+
+    Returns
+    -------
+    callable
+    """
+    if _numba is None:
+        return fn
+    return _numba.njit(cache=True, fastmath=False, nogil=True)(fn)
+
+
+def warn_unavailable() -> None:
+    """Warn once per process that the compiled path cannot load (the reference path runs)."""
+    if not _warned[0] and REASON and "TUKEN_REFERENCE" not in REASON:
+        _warned[0] = True
+        warnings.warn(f"tuken: the compiled simulation core is not available ({REASON}); "
+                      "running the Python reference path", RuntimeWarning, stacklevel=3)
+
+
+def enabled(fast: bool | None = None) -> bool:
+    """Whether a hook takes the compiled path.
+
+    Parameters
+    ----------
+    fast : bool or None
+        True/None: the compiled path when it is available (None is the default); False:
+        the reference path.
+
+    Returns
+    -------
+    bool
+    """
+    if fast is False:
+        return False
+    if not AVAILABLE:
+        warn_unavailable()
+        return False
+    return True
