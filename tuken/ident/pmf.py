@@ -41,6 +41,7 @@ import scipy.linalg
 import scipy.signal
 import scipy.special
 
+from . import _kernels
 from ._checks import finite_array
 
 __all__ = [
@@ -171,6 +172,9 @@ class PoissonFilterBank:
         x = np.concatenate([[0.0], np.asarray(x, dtype=float).ravel()])  # zero before sample 0
         A, B = _chain_ss(self.lam, self.order)
         Phi, G1, G2 = _hold_matrices(A, B, self.h)
+        fast = _kernels.chain_filter(x, Phi, G1, G2, self.order, self.hold)      # compiled mirror, or None
+        if fast is not None:
+            return fast[:, 1:]
         p = Phi[0, 0]
         xn = np.concatenate([x[1:], [0.0]])
         out = np.empty((self.order + 1, x.size))

@@ -52,6 +52,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _kernels
 from ._checks import NoInformationError, finite_array, finite_scalar, positive
 from ._fit import MIN_F, FitRules, _pmf_ls, _result, choose_lam
 from .candidates import Candidate, StepIdentification
@@ -227,15 +228,17 @@ def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, lam_mome
             bz, az = convert_listing(theta, model, h)
         except ValueError:
             continue
-        er = 0.0
-        for j in range(s0 + k, last):           # listing J = 250+k .. 470
-            acc = 0.0
-            for i, a in enumerate(az, start=1):
-                acc -= a * yest[j - i]
-            for i, bb in enumerate(bz, start=1):
-                acc += bb * u[j - i]
-            yest[j] = acc
-            er += (b[j] - acc) ** 2
+        er = _kernels.listing_error(az, bz, yest, u, b, s0 + k, last)       # compiled mirror, or None
+        if er is None:
+            er = 0.0
+            for j in range(s0 + k, last):           # listing J = 250+k .. 470
+                acc = 0.0
+                for i, a in enumerate(az, start=1):
+                    acc -= a * yest[j - i]
+                for i, bb in enumerate(bz, start=1):
+                    acc += bb * u[j - i]
+                yest[j] = acc
+                er += (b[j] - acc) ** 2
         errs[k - 1] = er if np.isfinite(er) else 1e10
     ermin, kbest = 1e10, max_delay_steps + 1   # Fortran: K = 31 after the DO loop
     for j in range(max_delay_steps):

@@ -12,10 +12,11 @@ workers -- loads it instead of compiling again, as long as the source file is un
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import warnings
 
-__all__ = ["AVAILABLE", "njit", "enabled", "warn_unavailable", "REASON"]
+__all__ = ["AVAILABLE", "njit", "enabled", "warn_unavailable", "reference_path", "REASON"]
 
 REASON = ""
 try:                                    # pragma: no branch
@@ -29,6 +30,22 @@ except Exception as exc:                 # ImportError, or a broken llvmlite
     REASON = f"{type(exc).__name__}: {exc}"
 
 _warned = [False]
+_forced = [0]
+
+
+@contextlib.contextmanager
+def reference_path():
+    """Within the block, every hook takes the Python reference path (cells built inside it too).
+
+    Yields
+    ------
+    None
+    """
+    _forced[0] += 1
+    try:
+        yield
+    finally:
+        _forced[0] -= 1
 
 
 def njit(fn):
@@ -69,7 +86,7 @@ def enabled(fast: bool | None = None) -> bool:
     -------
     bool
     """
-    if fast is False:
+    if fast is False or _forced[0] or os.environ.get("TUKEN_REFERENCE", "") not in ("", "0"):
         return False
     if not AVAILABLE:
         warn_unavailable()
