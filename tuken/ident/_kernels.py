@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tuken.plant._jit import enabled, njit
+from tuken.plant._jit import call, enabled, njit
 
 __all__ = ["ud_rls_rows", "chain_filter", "listing_error"]
 
@@ -101,7 +101,7 @@ def ud_rls_rows(Phi, target, js, p0: float, lam: float = 1.0):
     """
     if not enabled():
         return None
-    return _ud_rows(np.ascontiguousarray(Phi, dtype=float), np.ascontiguousarray(target, dtype=float),
+    return call(_ud_rows, np.ascontiguousarray(Phi, dtype=float), np.ascontiguousarray(target, dtype=float),
                     np.ascontiguousarray(js, dtype=np.int64), float(p0), float(lam))
 
 
@@ -153,7 +153,7 @@ def chain_filter(x, Phi, G1, G2, order: int, hold: str):
     """
     if not enabled():
         return None
-    return _chain(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(Phi, dtype=float),
+    return call(_chain, np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(Phi, dtype=float),
                   np.ascontiguousarray(G1[:, 0], dtype=float), np.ascontiguousarray(G2[:, 0], dtype=float),
                   float(Phi[0, 0]), int(order), hold == "zoh")
 
@@ -193,5 +193,5 @@ def listing_error(az, bz, yest, u, b, start: int, last: int):
     """
     if not enabled():
         return None
-    return _lerr(np.asarray(az, dtype=float), np.asarray(bz, dtype=float), yest, np.asarray(u, dtype=float),
+    return call(_lerr, np.asarray(az, dtype=float), np.asarray(bz, dtype=float), yest, np.asarray(u, dtype=float),
                  np.asarray(b, dtype=float), int(start), int(last))

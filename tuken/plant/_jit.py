@@ -16,7 +16,7 @@ import contextlib
 import os
 import warnings
 
-__all__ = ["AVAILABLE", "njit", "enabled", "warn_unavailable", "reference_path", "REASON"]
+__all__ = ["AVAILABLE", "njit", "enabled", "warn_unavailable", "reference_path", "call", "REASON"]
 
 REASON = ""
 try:                                    # pragma: no branch
@@ -92,3 +92,50 @@ def enabled(fast: bool | None = None) -> bool:
         warn_unavailable()
         return False
     return True
+
+
+_ready: set = set()
+
+
+@contextlib.contextmanager
+def _compile_lock():
+    """One process at a time compiles (the others then load its cache instead of compiling too)."""
+    try:
+        import fcntl
+    except ImportError:                 # pragma: no cover - not POSIX
+        yield
+        return
+    import tempfile
+    path = os.path.join(tempfile.gettempdir(), f"tuken-numba-{os.getuid() if hasattr(os, 'getuid') else 0}.lock")
+    with open(path, "a") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def call(kernel, *args):
+    """Call a compiled kernel; its first call in a process holds a lock across processes.
+
+    Two pytest workers, or two campaign workers, that start at once on a fresh clone would
+    both compile the same kernels; under the lock the second one finds the first one's cache
+    on disk and loads it.
+
+    Parameters
+    ----------
+    kernel : numba dispatcher
+    *args
+        Its arguments.
+
+    Returns
+    -------
+    object
+        What the kernel returns.
+    """
+    if kernel in _ready:
+        return kernel(*args)
+    with _compile_lock():
+        out = kernel(*args)
+    _ready.add(kernel)
+    return out

@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from . import _jit
 from ._jit import AVAILABLE, njit
 
 __all__ = ["advance_until", "supported", "AVAILABLE"]
@@ -516,10 +517,10 @@ def advance_until(plant, target: float) -> None:
             st.noise = np.array(plant._noise_buf, dtype=float)
         ist[NOISE_I] = plant._noise_i
         if st.ident:
-            done = _run_identified(target, fs, ist, st.c, a["tp"], a["td"], a["p0t"], a["vt"], a["ad"], a["bd"],
+            done = _jit.call(_run_identified, target, fs, ist, st.c, a["tp"], a["td"], a["p0t"], a["vt"], a["ad"], a["bd"],
                                   a["fl_rpm"], a["fl_q"], bp, bdl, rbuf, st.noise, qt, qk, qv)
         else:
-            done = _run_physical(target, fs, ist, st.c, a["gtab"], a["ad"], a["bd"], a["fl_rpm"], a["fl_q"], dbuf,
+            done = _jit.call(_run_physical, target, fs, ist, st.c, a["gtab"], a["ad"], a["bd"], a["fl_rpm"], a["fl_q"], dbuf,
                                 rbuf, st.noise, qt, qk, qv)
         plant._noise_i = int(ist[NOISE_I])
         # ---- state out
