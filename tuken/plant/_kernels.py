@@ -480,7 +480,9 @@ def advance_until(plant, target: float) -> None:
     """
     if plant.t >= target:
         return
-    if plant.torque_override is not None or "step" in plant.__dict__:   # fault injection: the reference path
+    if plant.torque_override is not None or "step" in plant.__dict__ or target - plant.t <= plant.dt:
+        # fault injection, or a single period (copying the state in and out costs more than
+        # the period): the reference path
         while plant.t < target:
             plant.step()
         return
