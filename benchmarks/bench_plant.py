@@ -112,9 +112,11 @@ def compiled_vs_reference():
     for cls in (EngineDynoPlant, IdentifiedPlant):
         out = {}
         for fast in (False, True):
+            if fast:                                     # load the compiled code on another plant
+                w = cls(seed=0)
+                _kernels.advance_until(w, w.t + 0.1)
             p = cls(seed=0)
             p.trim(1200, 0.0)
-            _kernels.advance_until(p, p.t + 0.1) if fast else None   # loads the compiled code
             cmd = np.random.default_rng(0).integers(-20, 20, 20000)
             t0 = time.perf_counter()
             k = 0
