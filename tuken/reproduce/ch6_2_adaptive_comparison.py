@@ -58,18 +58,22 @@ from .ch6_2_cells import (  # noqa: F401  (the campaigns' names, and Chapter 6 o
     CAMPAIGNS,
     CELLS,
     MEAN_SDS,
+    SUMMARY_CAMPAIGNS,
     SideBySide,
     SideBySideRow,
     _cache,
     adaptive_report,
     adaptive_share,
+    campaign_verdicts,
     cells_side_by_side,
+    result_summary,
 )
 
 __all__ = ["TABLES", "SCORECARD", "CAMPAIGNS", "ADAPTIVE", "ADAPTIVE_NO_LOSS", "campaign_values", "campaign_valid", "adaptive_resets",
            "table_6_12", "table_6_13", "ttests", "ttest_rows", "section_6_6", "table_b_1_b_2",
            "table_b_3_b_6", "PerTestTable", "per_test_models", "per_test_items", "simulated_models",
-           "cells_side_by_side", "SideBySide", "SideBySideRow", "adaptive_share", "adaptive_report", "CELLS"]
+           "cells_side_by_side", "SideBySide", "SideBySideRow", "adaptive_share", "adaptive_report", "CELLS",
+           "SUMMARY_CAMPAIGNS", "campaign_verdicts", "result_summary"]
 
 _UNIT = {("speed", "SE"): "rpm", ("torque", "SE"): "ft-lb", ("bhp", "SE"): "BHP",
          ("speed", "b"): "rpm", ("torque", "b"): "ft-lb", ("bhp", "b"): "BHP"}
