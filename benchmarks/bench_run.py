@@ -38,6 +38,8 @@ def main():
     ap.add_argument("--strategies", default="one-shot,one-shot-cancel,gain-scheduling,fixed,adaptive")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--cell", default="physical", help="physical or identified")
+    ap.add_argument("--config", default="", help="configuration of the one-shot and gain-scheduling strategies "
+                    "(robust: the one that completes the cycle on the physical cell)")
     ap.add_argument("--campaign", type=int, default=0, help="runs of a campaign on both paths (0: skip)")
     ap.add_argument("--campaign-strategy", default="one-shot")
     args = ap.parse_args()
@@ -52,7 +54,8 @@ def main():
     for name in args.strategies.split(","):
         runs = {}
         for label, ref in (("ref", True), ("fast", False)):
-            r, cpu = _one(name, args.seed, ref, cell_options={"model": args.cell})
+            so = {"config": args.config} if args.config and name.startswith(("one-shot", "gain")) else None
+            r, cpu = _one(name, args.seed, ref, cell_options={"model": args.cell}, strategy_options=so)
             runs[label] = r
             t = r.timings
             stop = "" if r.completed else f" (stopped at {r.stopped_at_s:.1f} s)"

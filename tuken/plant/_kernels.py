@@ -446,7 +446,7 @@ def _constants(plant) -> tuple:
 class _State:
     """The arrays of one plant's compiled stepping (kept on the plant between calls)."""
 
-    __slots__ = ("key", "c", "a", "ident", "fs", "ist", "noise_src", "noise")
+    __slots__ = ("key", "c", "a", "ident", "fs", "ist", "noise_src", "noise", "qt", "qk", "qv")
 
     def __init__(self, plant):
         self.key, self.c, self.a, self.ident = _constants(plant)
@@ -454,18 +454,35 @@ class _State:
         self.ist = np.zeros(NIS, dtype=np.int64)
         self.noise_src = None
         self.noise = np.zeros(0)
+        self._queue(16)
+
+    def _queue(self, n):
+        self.qt, self.qk, self.qv = np.empty(n), np.empty(n, dtype=np.int64), np.empty(n)
+
+
+def _key(plant) -> tuple:
+    return (plant.actuator, plant.governor, plant.delay, plant.combustion, plant.dyno, plant.prefilter,
+            plant.prefilter.gn, plant._cn_g, plant.noise)
 
 
 def _state(plant) -> _State:
     st = plant.__dict__.get("_fast_state")
-    if st is not None:
-        act, g, dl, cb, dy, pf = (plant.actuator, plant.governor, plant.delay, plant.combustion, plant.dyno,
-                                  plant.prefilter)
-        if st.key == (id(act), id(g), id(dl), id(cb), id(dy), id(pf), pf.gn, plant._cn_g, plant.noise):
-            return st
-    st = _State(plant)
-    plant.__dict__["_fast_state"] = st
+    if st is None or st.key != _key(plant):
+        st = _State(plant)
+        st.key = _key(plant)
+        plant.__dict__["_fast_state"] = st
     return st
+
+
+def _shared(owner, name: str):
+    """The block's buffer as a float array the Python block and the kernel both use in place
+    (the Python code only indexes it; a ``reset`` or ``trim`` that puts a new list there is
+    seen here and copied once)."""
+    buf = getattr(owner, name)
+    if type(buf) is not np.ndarray:
+        buf = np.array(buf, dtype=float)
+        setattr(owner, name, buf)
+    return buf
 
 
 def advance_until(plant, target: float) -> None:
@@ -478,80 +495,63 @@ def advance_until(plant, target: float) -> None:
     target : float
         Plant time (s).
     """
-    if plant.t >= target:
-        return
-    if plant.torque_override is not None or "step" in plant.__dict__ or target - plant.t <= plant.dt:
-        # fault injection, or a single period (copying the state in and out costs more than
-        # the period): the reference path
-        while plant.t < target:
-            plant.step()
-        return
-    st = _state(plant)
-    fs, ist, a = st.fs, st.ist, st.a
-    act, dy = plant.actuator, plant.dyno
-    # ---- state in
-    fs[T], fs[Q], fs[TE], fs[TQ], fs[CN], fs[WSET] = plant.t, plant.q, plant.te, plant.tq_meas, plant._cn, plant.wset
-    fs[ASTEPS], fs[ATARGET], fs[DW], fs[DI], fs[DTL], fs[DWR] = act.steps, act.target, dy.w, dy.I, dy.tl, dy.wr
-    ist[SLEW], ist[LIMIT_HIT], ist[STUCK] = act.slewing, act.limit_hit, act.stuck
-    ist[REF_I] = plant._ref_i
-    queue = act.queue
-    nq = len(queue)
-    ist[NQ] = nq
-    qt = np.empty(max(nq, 1))
-    qk = np.empty(max(nq, 1), dtype=np.int64)
-    qv = np.empty(max(nq, 1))
-    for j, item in enumerate(queue):
-        qt[j], qk[j], qv[j] = item
-    rbuf = np.array(plant._ref_buf, dtype=float)
-    if st.ident:
-        fs[NOP], fs[CNF], fs[PN] = plant._nop, plant._cnf, plant.prefilter.n
-        fs[XP0], fs[XP1], fs[XD0], fs[XD1] = plant._xp[0], plant._xp[1], plant._xd[0], plant._xd[1]
-        fs[UP0], fs[UP1] = plant._up[0], plant._up[1]
-        bp, bdl = np.array(plant._bp, dtype=float), np.array(plant._bd, dtype=float)
-    else:
-        g, dl, pf = plant.governor, plant.delay, plant.prefilter
-        fs[GX], fs[GV], fs[CZ], fs[PY], fs[PN] = g.x, g.v, plant.combustion.z, pf.y, pf.n
-        ist[DEL_I] = dl.i
-        dbuf = np.array(dl.buf, dtype=float)
     while True:
-        if plant._noise_buf is not st.noise_src:
-            st.noise_src = plant._noise_buf
-            st.noise = np.array(plant._noise_buf, dtype=float)
-        ist[NOISE_I] = plant._noise_i
-        if st.ident:
-            done = _jit.call(_run_identified, target, fs, ist, st.c, a["tp"], a["td"], a["p0t"], a["vt"], a["ad"], a["bd"],
-                                  a["fl_rpm"], a["fl_q"], bp, bdl, rbuf, st.noise, qt, qk, qv)
-        else:
-            done = _jit.call(_run_physical, target, fs, ist, st.c, a["gtab"], a["ad"], a["bd"], a["fl_rpm"], a["fl_q"], dbuf,
-                                rbuf, st.noise, qt, qk, qv)
-        plant._noise_i = int(ist[NOISE_I])
-        # ---- state out
-        plant.t, plant.q, plant.te, plant.tq_meas, plant._cn = (float(fs[T]), float(fs[Q]), float(fs[TE]),
-                                                               float(fs[TQ]), float(fs[CN]))
-        act.steps, act.target, act.slewing = float(fs[ASTEPS]), float(fs[ATARGET]), int(ist[SLEW])
-        act.limit_hit = bool(ist[LIMIT_HIT])
-        dy.w, dy.I, dy.tl, dy.wr = float(fs[DW]), float(fs[DI]), float(fs[DTL]), float(fs[DWR])
-        if len(queue) != ist[NQ]:
-            act.queue = [(float(qt[j]), int(qk[j]), int(qv[j])) for j in range(ist[NQ])]
-        plant._ref_i = int(ist[REF_I])
-        plant._ref_buf = rbuf.tolist()
-        if st.ident:
-            plant._nop, plant._cnf, plant.prefilter.n = float(fs[NOP]), float(fs[CNF]), float(fs[PN])
-            plant._xp[0], plant._xp[1], plant._xd[0], plant._xd[1] = (float(fs[XP0]), float(fs[XP1]),
-                                                                      float(fs[XD0]), float(fs[XD1]))
-            plant._up[0], plant._up[1] = float(fs[UP0]), float(fs[UP1])
-            plant._bp, plant._bd = bp.tolist(), bdl.tolist()
-        else:
-            g.x, g.v, plant.combustion.z, pf.y, pf.n = float(fs[GX]), float(fs[GV]), float(fs[CZ]), float(fs[PY]), \
-                float(fs[PN])
-            dl.i = int(ist[DEL_I])
-            dl.buf = dbuf.tolist()
-        plant.counts = (int(ist[C0]), int(ist[C1]), int(ist[C2]))
-        if done or plant.t >= target:
+        if plant.t >= target:
+            return
+        if plant.torque_override is not None or "step" in plant.__dict__:
+            # fault injection, or a patched step: the reference path
+            while plant.t < target:
+                plant.step()
+            return
+        if _advance(plant, target):
             return
         # the noise buffer runs low: one period on the reference path (it draws the next block)
         plant.step()
-        if plant.t >= target:
-            return
-        advance_until(plant, target)
-        return
+
+
+def _advance(plant, target: float) -> int:
+    st = _state(plant)
+    fs, ist, a = st.fs, st.ist, st.a
+    act, dy, pf = plant.actuator, plant.dyno, plant.prefilter
+    ident = st.ident
+    # ---- state in
+    fs[:17] = (plant.t, plant.q, plant.te, plant.tq_meas, plant._cn, plant.wset, act.steps, act.target,
+               0.0 if ident else plant.governor.x, 0.0 if ident else plant.governor.v,
+               0.0 if ident else plant.combustion.z, dy.w, dy.I, dy.tl, dy.wr, 0.0 if ident else pf.y, pf.n)
+    queue = act.queue
+    nq = len(queue)
+    if nq > st.qt.size:
+        st._queue(2 * nq)
+    qt, qk, qv = st.qt, st.qk, st.qv
+    for j, item in enumerate(queue):
+        qt[j], qk[j], qv[j] = item
+    if plant._noise_buf is not st.noise_src:
+        st.noise_src = plant._noise_buf
+        st.noise = np.array(plant._noise_buf, dtype=float)
+    ist[:7] = (act.slewing, act.limit_hit, act.stuck, 0 if ident else plant.delay.i, plant._ref_i, plant._noise_i, nq)
+    rbuf = _shared(plant, "_ref_buf")
+    if ident:
+        fs[17:] = (plant._nop, plant._cnf, plant._xp[0], plant._xp[1], plant._xd[0], plant._xd[1], plant._up[0],
+                   plant._up[1])
+        bp, bdl = np.array(plant._bp, dtype=float), np.array(plant._bd, dtype=float)
+        done = _jit.call(_run_identified, target, fs, ist, st.c, a["tp"], a["td"], a["p0t"], a["vt"], a["ad"],
+                         a["bd"], a["fl_rpm"], a["fl_q"], bp, bdl, rbuf, st.noise, qt, qk, qv)
+    else:
+        done = _jit.call(_run_physical, target, fs, ist, st.c, a["gtab"], a["ad"], a["bd"], a["fl_rpm"], a["fl_q"],
+                         _shared(plant.delay, "buf"), rbuf, st.noise, qt, qk, qv)
+    # ---- state out
+    (plant.t, plant.q, plant.te, plant.tq_meas, plant._cn, _, act.steps, act.target, gx, gv, cz,
+     dy.w, dy.I, dy.tl, dy.wr, py, pf.n, *rest) = fs.tolist()
+    slew, hit, _, di, plant._ref_i, plant._noise_i, nq2, c0, c1, c2 = ist.tolist()
+    act.slewing, act.limit_hit = slew, bool(hit)
+    if nq2 != nq:
+        act.queue = [(float(qt[j]), int(qk[j]), int(qv[j])) for j in range(nq2)]
+    plant.counts = (c0, c1, c2)
+    if ident:
+        plant._nop, plant._cnf = rest[0], rest[1]
+        plant._xp[0], plant._xp[1], plant._xd[0], plant._xd[1], plant._up[0], plant._up[1] = rest[2:]
+        plant._bp, plant._bd = bp.tolist(), bdl.tolist()
+    else:
+        plant.governor.x, plant.governor.v, plant.combustion.z, pf.y = gx, gv, cz, py
+        plant.delay.i = di
+    return done
