@@ -84,6 +84,23 @@ def test_torque_override_and_a_patched_step_take_the_reference_path():
     assert len(calls) == 5
 
 
+def test_the_fuel_shutoff_is_followed():
+    from tuken.hardware.shutoff import SimulatedFuelShutoff
+    runs = []
+    for fast in (False, True):
+        p = EngineDynoPlant(seed=4)
+        p.trim(1500.0, 120.0)
+        SimulatedFuelShutoff(p).cut()                 # replaces full_load_fuel on the instance
+        target = 2.0
+        if fast:
+            _kernels.advance_until(p, target)
+        else:
+            while p.t < target:
+                p.step()
+        runs.append((p.t, p.q, p.dyno.tl, p.counts))
+    assert runs[0] == runs[1] and runs[0][1] == 0.0
+
+
 def test_cells_use_the_compiled_clock_unless_told_not_to():
     assert type(SimulatedTestCell(seed=0).clock).__name__ == "FastClock"
     assert type(SimulatedTestCell(seed=0, model="identified").clock).__name__ == "FastClock"

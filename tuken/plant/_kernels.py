@@ -485,6 +485,17 @@ def _shared(owner, name: str):
     return buf
 
 
+_METHODS: dict = {}
+
+
+def _methods(cls) -> frozenset:
+    """Names of the plant class's methods (an instance attribute of one of them is a patch)."""
+    m = _METHODS.get(cls)
+    if m is None:
+        m = _METHODS[cls] = frozenset(n for n in dir(cls) if callable(getattr(cls, n, None)) and not n.startswith("__"))
+    return m
+
+
 def advance_until(plant, target: float) -> None:
     """Step ``plant`` while ``plant.t < target``: the compiled mirror of ``while p.t < target: p.step()``.
 
@@ -498,8 +509,9 @@ def advance_until(plant, target: float) -> None:
     while True:
         if plant.t >= target:
             return
-        if plant.torque_override is not None or "step" in plant.__dict__:
-            # fault injection, or a patched step: the reference path
+        if plant.torque_override is not None or not _methods(type(plant)).isdisjoint(plant.__dict__):
+            # fault injection (a torque override, or a method replaced on the instance, as the
+            # fuel shutoff replaces full_load_fuel): the reference path
             while plant.t < target:
                 plant.step()
             return
