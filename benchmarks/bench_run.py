@@ -7,8 +7,9 @@ strategy, its preparation and its cycle, with the load average (issues 6 and 26)
 Each strategy runs once on each path (the reference inside ``TUKEN_REFERENCE=1``, what
 ``tuken.plant._jit.reference_path`` also does), with the same seed: the two runs are the same
 test (the last column says so, from :func:`tuken.run._equivalence.differences`).  Times are
-``run --json``'s ``timings_s`` (wall) and the process CPU time of the whole run (on a loaded
-machine the CPU time is closer to what a quiet one gives).  Targets of issue 26 (quiet 2-core
+the loop's own phase timings (``run --json``'s ``timings_s``) measured in process CPU time
+(``--wall``: wall time), and the CPU time of the whole run: on a loaded machine the CPU time is
+what a quiet one gives as wall time, near enough (one BLAS thread).  Targets of issue 26 (quiet 2-core
 machine, fast path): cycle < 0.05 s (one-shot, gain scheduling, fixed), < 0.2 s (adaptive);
 preparation < 0.05 s (one-shot), < 0.25 s (gain scheduling).
 """
@@ -21,15 +22,22 @@ import time
 os.environ.setdefault("TQDM_DISABLE", "1")
 
 
+CPU = True
+
+
 def _one(name, seed, reference, **kw):
     from tuken.run import run_cycle
     if reference:
         os.environ["TUKEN_REFERENCE"] = "1"
+    wall = time.perf_counter
+    if CPU:             # the loop's phase timings in process CPU time (what a quiet machine would show)
+        time.perf_counter = time.process_time
     try:
         c0 = time.process_time()
         r = run_cycle(name, seed=seed, progress=False, signals=False, **kw)
         return r, time.process_time() - c0
     finally:
+        time.perf_counter = wall
         os.environ.pop("TUKEN_REFERENCE", None)
 
 
@@ -40,15 +48,19 @@ def main():
     ap.add_argument("--cell", default="physical", help="physical or identified")
     ap.add_argument("--config", default="", help="configuration of the one-shot and gain-scheduling strategies "
                     "(robust: the one that completes the cycle on the physical cell)")
+    ap.add_argument("--wall", action="store_true", help="phase times in wall time (default: process CPU time)")
     ap.add_argument("--campaign", type=int, default=0, help="runs of a campaign on both paths (0: skip)")
     ap.add_argument("--campaign-strategy", default="one-shot")
     args = ap.parse_args()
+    global CPU
+    CPU = not args.wall
     from tuken.run import campaign
     from tuken.run._equivalence import differences
 
     _one("fixed", 0, False, cycle=None, cell_options={"model": args.cell})   # load the compiled kernels once
     print(f"load average {' '.join(f'{v:.2f}' for v in os.getloadavg())}; cell {args.cell}; seed {args.seed}; "
-          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}")
+          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}; phase times in "
+          f"{'wall' if args.wall else 'process CPU'} seconds")
     print(f"{'strategy':<17}{'path':<5}{'prepare s':>10}{'cycle s':>9}{'total s':>9}{'CPU s':>8}"
           f"{'load':>6}  verdict / equivalence")
     for name in args.strategies.split(","):

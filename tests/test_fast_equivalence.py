@@ -15,7 +15,7 @@ from tuken.cycle import denormalize
 from tuken.plant._jit import AVAILABLE
 from tuken.run._equivalence import compare_paths, differences
 
-pytestmark = pytest.mark.skipif(not AVAILABLE, reason="numba is pinned in requirements.txt")
+pytestmark = [pytest.mark.skipif(not AVAILABLE, reason="numba is pinned in requirements.txt"), pytest.mark.slow]
 
 CYCLE = denormalize().segment(0.0, 150.0)
 
