@@ -2,9 +2,11 @@
 
 * :func:`ud_rls_rows` -- the U-D recursive least squares of :class:`tuken.ident.rls.UDRLS`
   (Bierman-Thornton, :func:`tuken.ident.rls.ud_update`, forgetting 1) over the rows of a
-  regression, with the row skipping of the PMF fit (``_pmf_ls``, estimator ``"rud"``);
+  regression, with the row skipping of the PMF fit (``_pmf_ls``, estimator ``"rud"``, and the
+  listing's ``_rud_fit``);
 * :func:`chain_filter` -- the Poisson filter chain of
-  :meth:`tuken.ident.pmf.PoissonFilterBank.filter` (the first-order recursions that
+  :meth:`tuken.ident.pmf.PoissonFilterBank.filter` and of the listing's filters in
+  :mod:`tuken.ident.search` (the first-order recursions that
   ``scipy.signal.lfilter`` runs there, in its operation order);
 * :func:`listing_error` -- the simulation-error loop of the listing's ``tmodelN``
   (``_tmodel`` in :mod:`tuken.ident.search`).
@@ -24,7 +26,7 @@ __all__ = ["ud_rls_rows", "chain_filter", "listing_error"]
 
 
 @njit
-def _ud_rows(Phi, target, js, p0, lam):
+def _ud_rows(Phi, target, js, p0, lam, reject):
     n = Phi.shape[1]
     U = np.eye(n)
     D = np.full(n, p0)
@@ -43,7 +45,7 @@ def _ud_rows(Phi, target, js, p0, lam):
                 ok = False
             if p != 0.0:
                 nz = True
-        if not nz or not ok:          # all-zero row: skipped; non-finite: rejected (both no-ops)
+        if not nz or (reject and not ok):     # all-zero row: skipped; non-finite: rejected (no-ops)
             continue
         # UDRLS.update: err = y - sum(t * p)
         s = 0.0
@@ -77,11 +79,12 @@ def _ud_rows(Phi, target, js, p0, lam):
     return th
 
 
-def ud_rls_rows(Phi, target, js, p0: float, lam: float = 1.0):
+def ud_rls_rows(Phi, target, js, p0: float, lam: float = 1.0, reject: bool = True):
     """U-D RLS from theta = 0, P = p0 I over the rows ``js`` of ``Phi``, ``target``.
 
     Rows whose target and regressor are all zero are skipped (an exact no-op of the update),
-    rows with a non-finite value are rejected (as :meth:`UDRLS.update` does).
+    rows with a non-finite value are rejected (as :meth:`UDRLS.update` does) unless ``reject``
+    is False (the plain-list loop of ``tuken.ident.search._rud_fit``, which has no such check).
 
     Parameters
     ----------
@@ -93,6 +96,8 @@ def ud_rls_rows(Phi, target, js, p0: float, lam: float = 1.0):
         Initial covariance scale.
     lam : float
         Forgetting factor (1: none).
+    reject : bool
+        Skip rows with a non-finite value.
 
     Returns
     -------
@@ -102,7 +107,7 @@ def ud_rls_rows(Phi, target, js, p0: float, lam: float = 1.0):
     if not enabled():
         return None
     return call(_ud_rows, np.ascontiguousarray(Phi, dtype=float), np.ascontiguousarray(target, dtype=float),
-                    np.ascontiguousarray(js, dtype=np.int64), float(p0), float(lam))
+                    np.ascontiguousarray(js, dtype=np.int64), float(p0), float(lam), bool(reject))
 
 
 @njit

@@ -216,6 +216,9 @@ class _ListingFilters:
     def moments(self, x) -> np.ndarray:
         x = np.concatenate([[0.0], np.asarray(x, dtype=float).ravel()])
         Phi, G1 = self.Phi, self.G1
+        fast = _kernels.chain_filter(x, Phi, G1, G1, self.order, "zoh")       # compiled mirror, or None
+        if fast is not None:
+            return fast[:, 1:]
         p = Phi[0, 0]
         out = np.empty((self.order + 1, x.size))
         for k in range(self.order + 1):
@@ -243,6 +246,9 @@ def _rud_fit(ymom, umom, n, m, last, p0):
     from .rls import ud_update
     target, Phi = siso_regression((n, m), ymom[: n + 1], umom, 1.0)
     npar = Phi.shape[1]
+    theta = _kernels.ud_rls_rows(Phi, target, np.arange(n + 1, min(last, target.size)), p0, reject=False)
+    if theta is not None:                                                  # compiled mirror
+        return np.r_[1.0, theta[:n]], theta[n:].reshape(1, m + 1)
     D = [float(p0)] * npar
     U = [[1.0 if i == j else 0.0 for j in range(npar)] for i in range(npar)]
     th = [0.0] * npar
