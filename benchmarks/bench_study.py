@@ -54,7 +54,8 @@ def main():
                 wall = time.perf_counter() - t0
             finally:
                 os.environ.pop("TUKEN_REFERENCE", None)
-            rows = [(r["strategy"], r["gain"], r["delay"], r["seed"], r["verdict"], r["torque_m"]) for r in res.rows]
+            rows = sorted((r["strategy"], r["gain"], r["delay"], r["seed"], r["verdict"], r["torque_m"])
+                          for r in res.rows)       # rows stream in as they finish: compare them sorted
             same = "reference" if ref is None else ("identical rows" if rows == ref else "ROWS DIFFER")
             ref = ref or rows
             results[label] = wall
