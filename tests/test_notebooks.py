@@ -108,3 +108,57 @@ def test_every_notebook_checks_its_headline_results():
     missing = [p.name for p in NOTEBOOKS
                if not any(is_checked(c) for c in json.loads(p.read_text(encoding="utf-8"))["cells"])]
     assert not missing, f"notebooks without a # NBVAL_CHECK_OUTPUT cell: {missing}"
+
+
+def _reader_text(path):
+    """What a reader of the page can see or open: the markdown (dropdowns included) and the source
+    of the code cells the book shows (comments included)."""
+    if path.suffix == ".md":
+        return path.read_text(encoding="utf-8")
+    parts = []
+    for cell in json.loads(path.read_text(encoding="utf-8"))["cells"]:
+        tags = cell.get("metadata", {}).get("tags", [])
+        if cell["cell_type"] == "code" and any(t in tags for t in ("remove-cell", "remove-input")):
+            continue
+        parts.append("".join(cell["source"]))
+    return "\n".join(parts)
+
+
+BOOK_PAGES = NOTEBOOKS + sorted((ROOT / "book").glob("*.md"))
+
+
+@pytest.mark.parametrize("path", BOOK_PAGES, ids=[p.name for p in BOOK_PAGES])
+def test_no_maintainer_notes_reach_the_reader(path):
+    """No finding id, reference to the unpublished engineering notes, transcription line number,
+    path into book/findings or project history in a page's text, its dropdowns or its shown code
+    (the rules of tests/book_check.py, which also checks the built pages)."""
+    from book_check import internal_notes
+
+    name = path.relative_to(ROOT).with_suffix("").as_posix()
+    text = _reader_text(path)
+    text = re.sub(r"# NBVAL_\w+", "", text)      # the markers of hidden checked cells
+    assert not internal_notes("", text, name), internal_notes("", text, name)
+
+
+def test_the_notes_check_catches_todays_notes():
+    from book_check import internal_notes
+
+    for note in ("Engineering notes behind this paragraph: F2; F6",
+                 "finding S10 of book/findings/findings_strategies.md", "# finding S18",
+                 "(the engineering notes)", "(** the engineering notes**)",
+                 "line 2689, line 2690", "The tables above were scored with the configuration this "
+                 "book used before it followed the listing"):
+        assert internal_notes("", note, "notebooks/x"), note
+    assert not internal_notes("", "Eqs 6.3-6.9, Table 5.1, model 2, 1.45 rad/s, Figure 3.2", "notebooks/x")
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_no_control_characters_in_the_text(path):
+    """A TAB or other control character in markdown is a typing slip (a "\\tau" became TAB + "au")."""
+    bad = []
+    for i, cell in enumerate(json.loads(path.read_text(encoding="utf-8"))["cells"]):
+        if cell["cell_type"] == "markdown":
+            text = "".join(cell["source"])
+            bad += [f"cell {i}: {text[max(0, m.start() - 30):m.end() + 10]!r}"
+                    for m in re.finditer(r"[\x00-\x08\x09\x0b-\x1f]", text)]
+    assert not bad, bad

@@ -46,7 +46,10 @@ def _patch():
         # execution with its inline expressions; myst-nb's own lookup then finds it
         self._tuken_results = {}
         if self.path is not None and self.path.suffix == ".ipynb":
-            ex = _nbcache().execute(self.path)
+            nbcache = _nbcache()
+            if self.nb_config.execution_cache_path:     # the book's cache is the executor's
+                nbcache.CACHE_DIR = Path(self.nb_config.execution_cache_path).resolve()
+            ex = nbcache.execute(self.path)
             if ex.error:
                 self.logger.warning(f"Executing notebook failed:\n{ex.error}", subtype="exec")
             else:
