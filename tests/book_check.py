@@ -134,7 +134,7 @@ class _Imgs(html.parser.HTMLParser):
 # internal notes that must not reach the reader (see the module docstring)
 NOTE_PATTERNS = {
     "finding id": r"\b(?:findings?\s+)?[SCF]\d{1,2}\b(?![.,]\d)|\bfindings? \d+\b",
-    "reference to the engineering notes": r"[Ee]ngineering notes|\bthe project's findings\b",
+    "reference to the engineering notes": r"[Ee]ngineering notes|\bthe project's findings\b|\bprovenance file\b",
     "erratum id": r"\b(?:EC|EA|E\d)\.\d+\b",
     "transcription line number": r"\b(?:text |transcription )?lines? \d+(?:\s*[-–]\s*\d+)?\b|\(l\. ?\d+",
     "path of an engineering note": r"book/findings/|findings_[a-z0-9]+\.md",

@@ -12,7 +12,8 @@ contributors install, README "Tests"), with three rules of this project on top:
   (``user_expressions``, which jupyterlab-myst adds to a markdown cell on Run All) goes;
 * the cells the book hides (tags ``remove-cell``, ``remove-input``, ``hide-input``) are hidden in
   JupyterLab as well (``metadata.jupyter.source_hidden``; the outputs too for ``remove-cell``), so a
-  reader of the live notebook sees what a reader of the book sees.
+  reader of the live notebook sees what a reader of the book sees;
+* the kernel's display name is the one JupyterLab writes on Save (``Python 3 (ipykernel)``).
 
 A reader may open, run and save a notebook freely: the tests and the execution cache read the
 stripped form of the file (``tests/nbcache.py``, ``conftest.py``), never the reader's outputs.
@@ -33,6 +34,7 @@ CHECK_MARK = "# NBVAL_CHECK_OUTPUT"
 DROPPED_CELL_KEYS = ("collapsed", "ExecuteTime", "execution", "heading_collapsed", "hidden", "scrolled",
                      "user_expressions")
 HIDDEN_SOURCE_TAGS = ("remove-cell", "remove-input", "hide-input")
+KERNEL_DISPLAY_NAME = "Python 3 (ipykernel)"
 
 
 def _src(cell) -> str:
@@ -50,6 +52,11 @@ def strip(nb: dict) -> bool:
     before = json.dumps(nb, sort_keys=True)
     for key in ("widgets", "signature"):
         nb.get("metadata", {}).pop(key, None)
+    spec = nb.get("metadata", {}).get("kernelspec", {})
+    if spec.get("name") == "python3":
+        # the name JupyterLab writes back on Save (ipykernel's kernelspec): stored so, a save
+        # changes nothing
+        spec["display_name"] = KERNEL_DISPLAY_NAME
     for cell in nb.get("cells", []):
         md = cell.setdefault("metadata", {})
         for key in DROPPED_CELL_KEYS:
