@@ -209,9 +209,14 @@ def _save_and_compare(drv, folder: Path, notebook: str) -> list[str]:
     _wait(lambda: path.stat().st_mtime != mtime, 60, "the notebook to be saved", poll=0.2)
     time.sleep(0.5)
     problems = []
+    # git lists a file whose size changed as modified without running the clean filter (a known
+    # limit of git filters; `git diff` shows nothing): what git would store is what `git add`
+    # stages, so stage the reader's file (in this throwaway copy) and compare with the commit
+    diff = subprocess.run(["git", "diff", "--quiet"], cwd=folder, timeout=120).returncode
+    _git(folder, "add", "-u")
     status = _git(folder, "status", "--porcelain").strip()
-    if status:
-        problems.append(f"after Run All and Save, git status shows changes: {status}")
+    if diff or status:
+        problems.append(f"after Run All and Save, git sees a change (git diff exit {diff}): {status}")
     saved = nbformat.read(path, as_version=4)
     if not any(c.get("outputs") for c in saved.cells if c.cell_type == "code"):
         problems.append("the saved notebook kept none of the reader's outputs")
