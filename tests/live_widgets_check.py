@@ -12,9 +12,10 @@ What it does (run by ``.ci/run``; about a minute):
    the keyboard several times and, after each move, waits until the figure below the
    slider is a different image; reports the update latency (key press to new image);
 4. fails when the figure does not change, when a widget error or a Python traceback shows
-   in the page, or when the median latency exceeds ``--max-latency`` (default 1.0 s: the
-   0.3-s target for a quiet machine is measured by ``benchmarks/bench_widgets.py``; on a
-   machine whose load average exceeds its cores the bound is multiplied by the load per core);
+   in the page, or when the median latency exceeds its bound: ``--quiet-latency`` (0.3 s) on a
+   quiet machine (load average at most one per core), ``--max-latency`` (1.0 s) times the load
+   per core on a busier one (``benchmarks/bench_widgets.py`` measures the kernel side of every
+   control, CPU time included);
 5. saves the notebook from JupyterLab, as a reader does, in a git repository of the copy that has
    the nbstripout filter of README "Tests": fails if ``git status`` shows a change, if the reader's
    outputs were not kept in the file, or if the notebook's execution key changed;
@@ -230,7 +231,7 @@ def _save_and_compare(drv, folder: Path, notebook: str) -> list[str]:
 
 
 def check(notebook: str, moves: int, max_latency: float, keep_open: bool = False,
-          run_all: bool = False) -> int:
+          run_all: bool = False, quiet_latency: float = 0.3) -> int:
     from selenium.webdriver.common.keys import Keys
     work = Path(tempfile.mkdtemp(prefix="tuken-live-"))
     shutil.copytree(ROOT / "notebooks", work / "notebooks",
@@ -294,9 +295,13 @@ def check(notebook: str, moves: int, max_latency: float, keep_open: bool = False
         med = statistics.median(latencies)
         # on a machine busier than its cores every process waits its turn: the bound scales
         # with the load average per core (1 on a quiet machine), and the log says so
-        load = max(1.0, os.getloadavg()[0] / (os.cpu_count() or 1))
-        bound = max_latency * load
-        print(f"live: latency bound {bound:.2f} s (= {max_latency} s x load per core {load:.1f})")
+        load = os.getloadavg()[0] / (os.cpu_count() or 1)
+        if load <= 1.0:        # a quiet machine: the target
+            bound = quiet_latency
+            print(f"live: latency bound {bound:.2f} s (quiet machine, load per core {load:.1f})")
+        else:
+            bound = max_latency * load
+            print(f"live: latency bound {bound:.2f} s (= {max_latency} s under load x load per core {load:.1f})")
         if med > bound:
             problems.append(f"median update latency {med:.3f} s > {bound:.2f} s")
         if (ROOT / "notebooks" / notebook).read_bytes() != before:
@@ -479,7 +484,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--notebook", default="ch5_controller_design.ipynb")
     ap.add_argument("--moves", type=int, default=5)
-    ap.add_argument("--max-latency", type=float, default=1.0)
+    ap.add_argument("--max-latency", type=float, default=1.0,
+                    help="bound of the median latency under load, per unit of load per core (s)")
+    ap.add_argument("--quiet-latency", type=float, default=0.3,
+                    help="bound of the median latency on a quiet machine (load per core <= 1) (s)")
     ap.add_argument("--keep-open", action="store_true")
     ap.add_argument("--run-all", action="store_true",
                     help="run every cell (Run All) instead of the widget's own cell")
@@ -490,7 +498,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     if a.reading is not None:
         return reading_check(a.reading or myst_notebooks())
-    return check(a.notebook, a.moves, a.max_latency, a.keep_open, a.run_all)
+    return check(a.notebook, a.moves, a.max_latency, a.keep_open, a.run_all, a.quiet_latency)
 
 
 if __name__ == "__main__":
