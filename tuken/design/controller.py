@@ -117,8 +117,11 @@ class RSTController:
             raise ValueError(f"mismatch_path must be 'reference' or 'feedback', got {mismatch_path!r}")
         if not u_min < u_max:
             raise ValueError(f"need u_min < u_max, got {u_min}, {u_max}")
-        if not du_max > 0 or deadband < 0:
-            raise ValueError("du_max must be > 0 and deadband >= 0")
+        if not du_max > 0 or not deadband >= 0 or not math.isfinite(deadband):
+            raise ValueError(f"du_max must be > 0 and deadband a finite value >= 0, got du_max={du_max!r}, "
+                             f"deadband={deadband!r}")
+        if not math.isfinite(u0):
+            raise ValueError(f"u0 (the operating point) must be finite, got {u0!r}")
         self.u_min, self.u_max = float(u_min), float(u_max)
         self.du_max, self.deadband = float(du_max), float(deadband)
         self.antiwindup = antiwindup
@@ -215,6 +218,57 @@ class RSTController:
         if feedforward is not None:
             self._set_ff(feedforward)
 
+    def closed_loop(self, plant, h: float | None = None, *, gd=None):
+        """The loop this controller closes (its R, S, T, Smith model, mismatch path and
+        feedforward, the limits left out) around ``plant``, as a
+        :class:`~tuken.design.report.LoopReport`: poles, margins, ``implementable`` false when
+        the loop is unstable (:func:`tuken.design.report.close_loop`).
+
+        Parameters
+        ----------
+        plant : control.TransferFunction, control.StateSpace or (b, a[, delay_steps])
+            The "true" plant.
+        h : float, optional
+            Sampling period [s] (for a continuous plant or a polynomial one).
+        gd : optional
+            Disturbance path of the plant, for the feedforward transfer.
+
+        Returns
+        -------
+        LoopReport
+        """
+        from .report import close_loop
+        ff = None
+        if self._ff_num is not None:
+            ff = (self._ff_num, np.r_[1.0, self._ff_den], self._ff_delay)
+        return close_loop(self.R, self.S, self.T, plant, h, smith=self.smith, mismatch_path=self.mismatch_path,
+                          feedforward=ff, gd=gd)
+
+    def mismatch_scan(self, gains=None, extra_delays=None, plant=None, h: float | None = None):
+        """:func:`tuken.design.report.mismatch_scan` of this controller: the real loop over plant
+        gain factors and extra delays [samples] around ``plant`` (default: the Smith model).
+
+        Parameters
+        ----------
+        gains, extra_delays : array_like, optional
+            Gain factors and extra delays [samples].
+        plant : optional
+            Nominal plant (default: the Smith model ``b/a z^-k``).
+        h : float, optional
+            Sampling period [s].
+
+        Returns
+        -------
+        MismatchScan
+        """
+        from .report import mismatch_scan
+        if plant is None:
+            if self.smith is None:
+                raise ValueError("mismatch_scan needs a plant when the controller has no Smith model")
+            plant = (self.smith.b, self.smith.a, self.smith.delay)
+        return mismatch_scan(self.R, self.S, self.T, plant, h if h is not None else 1.0, gains, extra_delays,
+                             smith=self.smith, mismatch_path=self.mismatch_path)
+
     def reset(self):
         """Zero all histories and states."""
         for arr in (self._w, self._y, self._u, self._ua, self._d, self._ff):
@@ -240,14 +294,17 @@ class RSTController:
         (``u_fb``, ``u_ff``, ``u_unlimited``, ``limited``, ``y_hat``, ``e_m``, ``frozen``,
         ``held``).
 
-        A NaN or infinite ``r``, ``y`` or ``d`` is a measurement fault: the sample is not
+        A NaN or infinite ``y`` or ``d`` is a measurement fault: the sample is not
         used (no history, integrator or Smith-model state changes), the previous applied
         value is held and counted (``n_held``, ``consecutive_held``); after ``max_hold``
         consecutive faulty samples ValueError is raised so that the caller stops safely.
         A NaN never enters the histories, so the controller recovers at the next good
-        sample.
+        sample.  A non-finite reference ``r`` is no measurement but the caller's error:
+        ValueError at once (holding the output would hide it).
         """
-        if not (math.isfinite(r) and math.isfinite(y) and math.isfinite(d)):
+        if not math.isfinite(r):
+            raise ValueError(f"RSTController.step: the reference r must be finite, got {r!r}")
+        if not (math.isfinite(y) and math.isfinite(d)):
             self.n_held += 1
             self.consecutive_held += 1
             if self.max_hold is not None and self.consecutive_held > self.max_hold:
