@@ -10,9 +10,11 @@ whole runs of both cells.
 :func:`advance_until` is the hook's entry point: it copies the plant's state into arrays,
 runs base periods until the plant's time reaches a target, and writes the state back, so
 that everything outside the stepping (the converter reads, the actuator commands, ``trim``,
-the fault injection) keeps working on the Python objects.  A period that needs a fresh block
-of noise samples, or a plant with a torque override (fault injection), is stepped by the
-Python reference.
+the fault injection) keeps working on the Python objects; the delay lines are numpy arrays
+that the Python block and the kernel share.  A period that needs a fresh block of noise
+samples, a plant with a torque override, or a plant with a method replaced on the instance
+(fault injection, e.g. the fuel shutoff's ``full_load_fuel``) is stepped by the Python
+reference.
 
 State layout: ``fs`` (floats) and ``ist`` (integers) below; the constants of the blocks are
 collected once per plant (:func:`_constants`).
