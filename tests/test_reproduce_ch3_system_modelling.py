@@ -18,7 +18,7 @@ from tuken.scorecard import ComparisonTable
 matplotlib.use("Agg")
 
 R, P, N = "reproduced", "consistent", "not reproduced"
-B = "by construction"
+B, I = "by construction", "inconclusive"
 
 EXPECTED = {
     'table3.1-derived': {
@@ -64,7 +64,7 @@ EXPECTED = {
         'throttle-torque static gain b/a_2 (printed: from a_1, a_2, b)': B,
         'throttle-torque damping a_1/(2 sqrt a_2) (printed: from a_1, a_2, b)': B,
         'throttle-torque natural frequency sqrt(a_2) (printed: from a_1, a_2, b)': B,
-        'throttle-torque SSE of model 2': B,
+        'throttle-torque SSE of model 2': N,
         'speed-torque delay T (model 2)': B,
         'speed-torque a_1 (model 2)': B,
         'speed-torque a_2 (model 2)': B,
@@ -79,9 +79,9 @@ EXPECTED = {
         'largest identified delay of the ten tests (model 2)': P,
     },
     'calibration-prefilter-6.5': {
-        'throttle-torque damping (printed: from the coefficients)': R,
+        'throttle-torque damping (printed: from the coefficients)': I,
         'throttle-torque natural frequency rad/s (printed: from the coefficients)': N,
-        'throttle-torque static gain (printed: from the coefficients)': P,
+        'throttle-torque static gain (printed: from the coefficients)': I,
         'throttle-torque zero of B(s) (printed: from the coefficients)': N,
         'speed-torque damping (printed: from the coefficients)': N,
         'speed-torque natural frequency rad/s (printed: from the coefficients)': N,
@@ -92,7 +92,7 @@ EXPECTED = {
         'throttle-torque delay: slope over the bands per 1000 rpm': N,
         'throttle-torque static gain K: slope over the bands per 1000 rpm': N,
         'throttle-torque damping: slope over the bands per 1000 rpm': N,
-        'throttle-torque natural frequency (sqrt a_2): slope over the bands per 1000 rpm': R,
+        'throttle-torque natural frequency (sqrt a_2): slope over the bands per 1000 rpm': I,
         'speed-torque delay: slope over the bands per 1000 rpm': N,
         'speed-torque static gain K: slope over the bands per 1000 rpm': B,
         'speed-torque damping: slope over the bands per 1000 rpm': N,

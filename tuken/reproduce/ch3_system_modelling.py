@@ -285,33 +285,42 @@ def table_3_1() -> ComparisonTable:
 
 # ----------------------------------------------------------------------------- Eq 3.5
 def eq_3_5_delay() -> ComparisonTable:
-    """Eq 3.5 at the band-centre speeds against the delays identified in Tables 6.1, 6.8 and 6.9."""
+    """Eq 3.5 at the band-centre speeds beside the delays identified in Tables 6.1, 6.8 and 6.9.
+
+    Evidence, not a reproduction: Eq 3.5 gives the firing delay, one part of the loop delay that
+    the identification estimates (actuator, governor, dynamometer and measurement delays are
+    others), so the two are different quantities and these rows are not counted on the scorecard
+    (``counted=False``; the dissertation prints no firing-delay number to reproduce)."""
     from tuken.plant import firing_delay_s
     rows = []
     t61 = reference.load("6.1").as_dicts()[1]
     rows.append(Comparison("Table 6.1", "throttle-torque delay at idle (case 2) vs Eq 3.5 at 1200 rpm",
                            t61["T_f"], firing_delay_s(1200.0), reference.half_unit(t61["T_f"]), unit="s",
-                           reason="Eq 3.5 = 45/N s for h = 4, e = 4: 0.0375 s, a tenth of the identified delay",
-                           fixed_status="not reproduced"))
+                           reason="a different quantity, not counted: Eq 3.5 = 45/N s for h = 4, e = 4 "
+                                  "(0.0375 s) is the firing part of the identified loop delay",
+                           counted=False))
     for tab, key, name in (("6.8", "T_f", "throttle-torque"), ("6.9", "T_d", "speed-torque")):
         for r in reference.load(tab).as_dicts():
             c = 0.5 * (r["speed_low"] + r["speed_high"])
             rows.append(Comparison(f"Table {tab}", f"{name} delay {r['speed_low']}-{r['speed_high']} rpm vs "
                                    f"Eq 3.5 at {c:.0f} rpm", r[key], firing_delay_s(c),
                                    reference.half_unit(r[key]), unit="s",
-                                   reason="Eq 3.5 falls with speed (45/N s); the identified delay rises",
-                                   fixed_status="not reproduced"))
+                                   reason="a different quantity, not counted: Eq 3.5 falls with speed "
+                                          "(45/N s); the identified loop delay rises",
+                                   counted=False))
     for tab, key, name in (("6.8", "T_f", "throttle-torque"), ("6.9", "T_d", "speed-torque")):
         rr = reference.load(tab).as_dicts()
         c0, c1 = [0.5 * (r["speed_low"] + r["speed_high"]) for r in (rr[0], rr[-1])]
         rows.append(Comparison(f"Table {tab}", f"{name} delay change from {c0:.0f} to {c1:.0f} rpm vs Eq 3.5's",
                                rr[-1][key] - rr[0][key], firing_delay_s(c1) - firing_delay_s(c0), 0.01, unit="s",
-                               reason="opposite sign: Eq 3.5 cannot explain the trend of the identified delay",
-                               fixed_status="not reproduced"))
+                               reason="a different quantity, not counted: opposite sign, so the firing delay "
+                                      "cannot explain the trend of the identified loop delay",
+                               counted=False))
     return ComparisonTable("Eq 3.5 (firing delay) against the identified delays", tuple(rows),
-                           note="always not reproduced: Eq 3.5 is ten times too small and falls with speed "
-                                "(finding 2); in the cell the delay comes from the actuator latency and the "
-                                "dynamometer controller's reference dead time plus prefilter lag")
+                           note="not counted on the scorecard: Eq 3.5's firing delay is one part of the loop "
+                                "delay the tables identify. It is ten times smaller and falls with speed; in the "
+                                "cell the rest of the delay comes from the actuator latency and the dynamometer "
+                                "controller's reference dead time plus prefilter lag")
 
 
 # ----------------------------------------------------------------------------- listing constants
