@@ -40,7 +40,9 @@ def test_table_6_12_values_come_from_the_cache_not_from_print(tables):
     assert "without them: 9/10 valid" in count.reason       # the clean-serial-line campaign
     assert se.computed == pytest.approx(np.nanmean(v))
     # within two printed sd, but the Welch test of ten runs against ten tests is near significance: consistent
-    assert abs(se.computed - 20.4) < 2 * 1.97 and se.status == "consistent" and 0.05 < se.welch[1] < 0.1
+    # by its rule, and inconclusive by the power rule (a mean 20 % off would still pass it too often)
+    assert abs(se.computed - 20.4) < 2 * 1.97 and se.rule_status == "consistent" and 0.05 < se.welch[1] < 0.1
+    assert se.status == "inconclusive" and se.pass_probability > 0.2
     slope = next(r for r in t if r.item == "torque m mean")
     assert slope.status == "not reproduced" and 0.90 < slope.computed < 0.95
 

@@ -225,15 +225,14 @@ def test_no_tolerance_exceeds_half_the_printed_magnitude(card):
 def test_by_construction_rows_are_marked(card):
     bc = {(n, i) for n, t in card.groups.items() for i, r in enumerate(t) if r.status == "by construction"}
     for must in [("eq5.31-safe-feedforward", 2), ("eq5.31-safe-feedforward", 3), ("eq6.2-6.6-6.11-desired", 0),
-                 ("sec5.1-cycle", 0), ("eq4.35", 6), ("eq4.35", 9), ("sec6.1-one-shot-designs", 0),
-                 ("sec6.1-one-shot-designs", 1), ("eq6.1-6.10-plants", 1), ("table6.13-fixed", 0),
+                 ("sec5.1-cycle", 0), ("eq4.35", 6), ("eq4.35", 9), ("eq6.1-6.10-plants", 1), ("table6.13-fixed", 0),
                  ("table6.1-model1", 0)]:
         assert must in bc, must
 
 
 def test_calibration_rows_that_miss_their_target_say_so(card):
-    """A calibration row is by construction only when it meets its target; one that misses it is a
-    calibration failure, counted as not reproduced and listed on the page."""
+    """A calibration row is by construction only when it meets its target (reproduced by its rule);
+    one that misses it is a calibration failure, scored by its rule and listed on the page."""
     from tuken.reproduce._rules import BY_CONSTRUCTION
     for name, marks in BY_CONSTRUCTION.items():
         if not name.startswith("calibration") or name not in card.groups:
@@ -242,10 +241,10 @@ def test_calibration_rows_that_miss_their_target_say_so(card):
         for i in (range(len(rows)) if None in marks else marks):
             r = rows[i]
             if r.by_construction:
-                assert replace(r, by_construction=False).rule_status != "not reproduced", (name, i)
+                assert replace(r, by_construction=False).rule_status == "reproduced", (name, i)
             else:
-                assert "calibration failure" in r.reason and r.status == "not reproduced", (name, i)
-    assert all(r.status == "not reproduced" for r in card.calibration_failures())
+                assert "calibration failure" in r.reason and r.status != "reproduced", (name, i)
+    assert all(r.status != "reproduced" for r in card.calibration_failures())
 
 
 def test_a_delay_at_the_end_of_the_search_grid_is_by_construction():

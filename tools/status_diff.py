@@ -5,7 +5,8 @@ row at 58048c7 (``tools/data/scorecard_statuses_58048c7.json``, written by that 
 ``{"group#index": status}``), collects the current scorecard (cached, :func:`tuken.scorecard.collect_cached`)
 and writes one CSV line per row whose status changed: id, old status, new status, why.  A row
 that is now a reading of another row has the new status ``not counted``.  It also prints both
-sets of totals.
+sets of totals.  Changes of the Chapter 6 rows include those of the Chapter 6 code merged since
+(the listing configuration), not only those of the scoring rules.
 """
 from __future__ import annotations
 
@@ -39,7 +40,12 @@ def why(row, old: str, new: str) -> str:
             f"{r.reading or 'this one'}: {r.own_status}" for r in (row,) + row.readings)
     if "calibration failure" in row.reason:
         return row.reason.split(";")[0]
-    return row.reason.split(";")[0] or f"{old} -> {new}"
+    text = row.reason[:160] if row.reason else ""
+    d = row.deviation
+    if d is not None and row.kind != "campaign" and row.fixed_status is None:
+        text += f" [deviation {d:.3g}, bound {row.abs_tolerance:.3g}" + (
+            f" / {row.consistent_bound:.3g}]" if row.consistent_bound is not None else "]")
+    return text or f"{old} -> {new}"
 
 
 def main(argv=None) -> int:

@@ -28,7 +28,7 @@ def block(name: str, key: str = "item") -> str:
     lines = [f"    {name!r}: {{"]
     for r in table(name):
         k = repr(r.item) if key == "item" else repr((r.source, r.item))
-        if r.borderline and len(r.possible_statuses) > 1:
+        if (r.borderline_reason or r.kind == "monte-carlo" and r.borderline) and len(r.possible_statuses) > 1:
             want = "{" + ", ".join(ABBREV[s] for s in sorted(r.possible_statuses)) + "}"
         else:
             want = ABBREV[r.status]

@@ -31,12 +31,6 @@ BY_CONSTRUCTION = {
     "sec5.1-cycle": {0: ("number of observations", "the file format: one record per second")},
     "table4.1-identities": {None: ("relative residual", "a mathematical identity of the Poisson moment "
                                                         "functional, checked numerically")},
-    "sec6.1-one-shot-designs": {0: ("zero of B(z) inside the unit circle",
-                                    "the zero-order-hold sample of a second-order model without a zero in "
-                                    "B(s) has its one zero inside the unit circle whatever its coefficients"),
-                                1: ("perfect-cancellation feedforward",
-                                    "the design cancels the plant whenever its zero is inside the unit circle, "
-                                    "which it always is (the row above)")},
     "eq6.1-6.10-plants": {1: ("largest pole modulus", "no number is printed: the row checks that the printed "
                                                      "plant is stable")},
     "table6.13-fixed": {0: ("fraction of valid tests", "the printed 1.0 is an inference from the text (24 tests "
@@ -131,8 +125,9 @@ def classify(name: str, table: ComparisonTable) -> ComparisonTable:
             r = rows[i]
             if must not in r.item:
                 raise RuntimeError(f"{name} row {i} ({r.item!r}) is not the {must!r} row marked by construction")
-            if name.startswith("calibration") and r.rule_status == "not reproduced":
-                # a calibration target the cell misses is a failure of the calibration, not an identity
+            if name.startswith("calibration") and r.rule_status != "reproduced":
+                # a calibration target the cell misses (outside the dissertation's own test-to-test
+                # scatter) is a failure of the calibration, not an identity
                 rows[i] = replace(r, reason=f"calibration failure: the cell misses its calibration target ({why})"
                                   + (f"; {r.reason}" if r.reason else ""))
                 continue
