@@ -33,6 +33,7 @@ Table 4.1 (derivative identities) is :func:`derivative_moment`.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from math import comb, factorial
 
@@ -86,6 +87,14 @@ def _hold_matrices(A, B, h):
     M[n:n + m, n + m:] = np.eye(m)
     E = scipy.linalg.expm(M)
     return E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
+
+
+@functools.lru_cache(maxsize=64)
+def _chain_hold(lam: float, order: int, h: float):
+    """:func:`_hold_matrices` of the chain :func:`_chain_ss` (cached: the one-shot search
+    filters some 400 records with the same bank)."""
+    A, B = _chain_ss(lam, order)
+    return _hold_matrices(A, B, h)
 
 
 def _step_and_ramp(t, lam, m):
@@ -169,8 +178,7 @@ class PoissonFilterBank:
         (k+1)-fold pole near z = 1 (about 1e-6 relative for k = 3 at h = 0.02).
         """
         x = np.concatenate([[0.0], np.asarray(x, dtype=float).ravel()])  # zero before sample 0
-        A, B = _chain_ss(self.lam, self.order)
-        Phi, G1, G2 = _hold_matrices(A, B, self.h)
+        Phi, G1, G2 = _chain_hold(float(self.lam), int(self.order), float(self.h))
         p = Phi[0, 0]
         xn = np.concatenate([x[1:], [0.0]])
         out = np.empty((self.order + 1, x.size))
