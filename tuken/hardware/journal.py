@@ -24,6 +24,7 @@ import csv
 import json
 import math
 import os
+import threading
 import time
 import uuid
 
@@ -61,6 +62,7 @@ class Journal:
         #: why the journal could not be written (the file named), or None
         self.error: str | None = None
         self._unwritten: list = []
+        self._wlock = threading.RLock()
         if os.path.exists(self.path) and (not os.path.isfile(self.path) or os.path.getsize(self.path) > 0):
             raise FileExistsError(f"journal {self.path} already exists and is not empty: a journal holds one "
                                   f"run and is never appended to; choose a new path")
@@ -83,19 +85,20 @@ class Journal:
         return self._f.closed
 
     def _write(self, line: str) -> None:
-        if self._f.closed:
-            raise ValueError(f"journal {self.path} is closed")
-        if self.error is not None:          # the file failed: keep the lines for the stop record
-            self._unwritten.append(line)
-            return
-        try:
-            self._f.write(line)
-            if self.fsync:
-                self._f.flush()
-                os.fsync(self._f.fileno())
-        except OSError as exc:              # a full disk, a file-size limit, a lost directory
-            self.fail(f"{os.path.basename(self.path)}: {exc.strerror or exc}", exc)
-            self._unwritten.append(line)
+        with self._wlock:                   # watchdog and heartbeat threads journal too: whole lines
+            if self._f.closed:
+                raise ValueError(f"journal {self.path} is closed")
+            if self.error is not None:      # the file failed: keep the lines for the stop record
+                self._unwritten.append(line)
+                return
+            try:
+                self._f.write(line)
+                if self.fsync:
+                    self._f.flush()
+                    os.fsync(self._f.fileno())
+            except OSError as exc:          # a full disk, a file-size limit, a lost directory
+                self.fail(f"{os.path.basename(self.path)}: {exc.strerror or exc}", exc)
+                self._unwritten.append(line)
 
     def fail(self, why: str, exc: BaseException | None = None) -> None:
         """Record that the run's record cannot be written (the cell trips on it).
@@ -150,15 +153,16 @@ class Journal:
     def sync(self) -> None:
         """Flush the journal and force it to the disk (``os.fsync``), after a trip and the safe
         stop; lines the file could not take go into the reserved stop record."""
-        if not self._f.closed and self.error is None:
-            try:
-                self._f.flush()
-                os.fsync(self._f.fileno())
-            except OSError as exc:
-                self.fail(f"{os.path.basename(self.path)}: {exc.strerror or exc}", exc)
-        if self._unwritten and self.reserve is not None:
-            self.reserve.store(journal=os.path.basename(self.path), journal_error=self.error,
-                               journal_tail=[json.loads(ln) for ln in self._unwritten if ln.endswith("\n")])
+        with self._wlock:
+            if not self._f.closed and self.error is None:
+                try:
+                    self._f.flush()
+                    os.fsync(self._f.fileno())
+                except OSError as exc:
+                    self.fail(f"{os.path.basename(self.path)}: {exc.strerror or exc}", exc)
+            if self._unwritten and self.reserve is not None:
+                self.reserve.store(journal=os.path.basename(self.path), journal_error=self.error,
+                                   journal_tail=[json.loads(ln) for ln in self._unwritten if ln.endswith("\n")])
 
     def close(self) -> None:
         if not self._f.closed:
