@@ -182,3 +182,17 @@ def test_a_corrupt_study_json_is_named(tmp_path, fake, capsys):
                  "--no-progress", "--out", str(d)]) == 1
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "study.json: not a readable study description" in err
+
+
+def test_campaign_with_failed_runs_exits_5_with_a_resume_hint(monkeypatch, capsys):
+    import tuken.run as run_mod
+    from tuken.__main__ import main
+
+    def lost(*a, **k):
+        raise RuntimeError("worker lost (stand-in)")
+    monkeypatch.setattr(run_mod, "run_cycle", lost)
+    assert main(["campaign", "--strategy", "fixed", "-n", "2", "--workers", "1", "--duration", "40"]) == 5
+    cap = capsys.readouterr()
+    err = [ln for ln in cap.err.splitlines() if ln.startswith("error:")]     # (the progress bar aside)
+    assert len(err) == 1 and "2 of 2 runs failed" in err[0] and "resume" in err[0]
+    assert "nothing to average" in cap.out
