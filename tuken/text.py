@@ -126,9 +126,10 @@ def split_line_refs(text: str) -> tuple[str, list[str]]:
 
 
 def provenance_html(refs) -> str:
-    """A closed Provenance dropdown listing where in the transcription things were read ('' if none)."""
+    """Where in the transcription things were read, for maintainers: an HTML comment that no reader
+    sees ('' if none; the transcription is not published, so its line numbers mean nothing to a
+    reader)."""
     refs = list(dict.fromkeys(r for r in refs if r))
     if not refs:
         return ""
-    return ('<details class="tk-prov"><summary>Provenance</summary><p>Transcription references: '
-            + html.escape("; ".join(refs)) + "</p></details>")
+    return "<!-- transcription references: " + html.escape("; ".join(refs)).replace("--", "- -") + " -->"
