@@ -41,4 +41,6 @@ def test_split_provenance():
     assert split_provenance("ENGINE's plant (finding F6).") == ("ENGINE's plant.", ["F6"])
     assert split_provenance("observer (F2, F6) here") == ("observer here", ["F2", "F6"])
     assert split_provenance("see Eq 6.1 and Fig 6.4") == ("see Eq 6.1 and Fig 6.4", [])
+    assert split_provenance("falls with speed (finding 2); in the cell") == ("falls with speed; in the cell",
+                                                                              ["finding 2"])
     assert split_provenance("(ZOH gives 0.0865; F6) x") == ("(ZOH gives 0.0865) x", ["F6"])

@@ -73,6 +73,8 @@ _NOTE_LIST = _NOTE_IDS + r"(?:\s*(?:,|and)\s*" + _NOTE_IDS + r")*"
 _NOTE_REF = re.compile(r"\s*\((?:see |cf\. )?(?:findings? )?" + _NOTE_LIST + r"\)"       # (finding F6), (F2, F6)
                    + r"|\s*[;,]\s*(?:findings? )?" + _NOTE_LIST + r"(?=\))"            # (...; F6)
                    + r"|\s*\bfindings? " + _NOTE_LIST
+                   # a numbered finding of a findings file: (finding 2), (finding 4 of `book/...`)
+                   + r"|\s*\((?:see )?findings? \d{1,2}(?: of `?[\w/.]+`?)?\)"
                    # transcription line numbers of the dissertation text: (line 1876), (l. 1416, 1454)
                    + r"|\s*\((?:text |transcription )?(?:lines?|l\.) ?\d+(?:\s*[-–,]\s*\d+)*\)")
 #: a line of a notebook that says where a finding is recorded (``tools/provenance.py``)
