@@ -221,3 +221,6 @@ def pytest_collection_modifyitems(config, items):
         return (1, stem == "ch7_conclusions", rank.get(stem, len(rank)), stem, i)
 
     items[:] = [it for _, it in sorted(enumerate(items), key=key)]
+    for it in items:           # a notebook takes from seconds to minutes: `pytest -m "not slow"` skips them
+        if _nb_file(it) is not None:
+            it.add_marker(pytest.mark.slow)
