@@ -98,6 +98,8 @@ def _table(name: str, delay_name: str, res) -> str:
 
 def main(args) -> int:
     cell = getattr(args, "cell", "physical")
+    from .run import check_seed
+    check_seed(args.seed)
     config = getattr(args, "config", "listing")
     from tuken.strategies import get_config
     method = get_config(config).identification(getattr(args, "method", None))[0]

@@ -140,6 +140,10 @@ def _validate(y, amplitude, step_index, h, models, max_delay_steps, method):
     if y.size < min_len:
         raise ValueError(f"record too short: {y.size} samples; need at least {min_len} for "
                          f"step_index={step_index}, max_delay_steps={max_delay_steps}")
+    big = float(np.max(np.abs(y)))
+    if big > 1e150:          # the sums of squares overflow: every candidate fails, silently
+        raise NoInformationError(f"y reaches {big:.3g}, beyond the estimator's floating-point range (its sums "
+                                 f"of squares overflow); rescale the record; no model identified")
     if np.ptp(y[int(step_index) - 1:]) == 0:
         raise NoInformationError("y is constant after the step: the record shows no response; "
                                  "no model identified")
@@ -216,6 +220,9 @@ class _ListingFilters:
     def moments(self, x) -> np.ndarray:
         x = np.concatenate([[0.0], np.asarray(x, dtype=float).ravel()])
         Phi, G1 = self.Phi, self.G1
+        fast = _kernels.chain_filter(x, Phi, G1, G1, self.order, "zoh")       # compiled mirror, or None
+        if fast is not None:
+            return fast[:, 1:]
         p = Phi[0, 0]
         out = np.empty((self.order + 1, x.size))
         for k in range(self.order + 1):
@@ -243,6 +250,9 @@ def _rud_fit(ymom, umom, n, m, last, p0):
     from .rls import ud_update
     target, Phi = siso_regression((n, m), ymom[: n + 1], umom, 1.0)
     npar = Phi.shape[1]
+    theta = _kernels.ud_rls_rows(Phi, target, np.arange(n + 1, min(last, target.size)), p0, reject=False)
+    if theta is not None:                                                  # compiled mirror
+        return np.r_[1.0, theta[:n]], theta[n:].reshape(1, m + 1)
     D = [float(p0)] * npar
     U = [[1.0 if i == j else 0.0 for j in range(npar)] for i in range(npar)]
     th = [0.0] * npar
@@ -257,12 +267,15 @@ def _rud_fit(ymom, umom, n, m, last, p0):
     return np.r_[1.0, theta[:n]], theta[n:].reshape(1, m + 1)
 
 
-def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, filters, progress_cb=None):
+def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, filters, progress_cb=None,
+            positivity: bool = True):
     """One Fortran ``tmodelN``: returns (den, num, k, err, errs, b).
 
     Per candidate delay k the listing builds its own record (input stepped k samples after
     the step, output zeroed up to that sample); the fit is the core's PMF fit (U-D RLS over
-    the rows n+2 .. ``last``, P(0) = 1e10 I, 1e3 I in ``tmodel5``)."""
+    the rows n+2 .. ``last``, P(0) = 1e10 I, 1e3 I in ``tmodel5``).  ``positivity=False``
+    switches off the listing's rejection of a candidate with a parameter <= 0 (only for the
+    Chapter 4 lesson on what that rule does: :mod:`tuken.plots.ch4_positivity_rule`)."""
     n, m = MODEL_STRUCTURES[model]
     p0 = 1e3 if model == 5 else 1e10
     N = yb.size
@@ -283,7 +296,9 @@ def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, filters,
         if progress_cb:
             progress_cb()
         theta = np.r_[den[1:], num]
-        if np.any(theta <= 0.0):
+        if positivity and np.any(theta <= 0.0):
+            continue
+        if not np.all(np.isfinite(theta)):
             continue
         try:
             bz, az = convert_listing(theta, model, h)
