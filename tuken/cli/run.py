@@ -53,8 +53,14 @@ def add_cell_flag(p, emulated: bool = False) -> None:
 
 def add_strategy_flags(p) -> None:
     p.add_argument("--config", choices=("listing", "robust"), default=None,
-                   help="one-shot, gain scheduling, fixed: the listing's configuration (default: tau 0.30 s, "
-                        "its observer rule, all six models) or 'robust' (tau 0.25 s, observer search, model 2)")
+                   help="one-shot, gain scheduling, re-identified fixed: the listing's configuration (default: "
+                        "estimator pmf-1991 as IDENT/parest/tmodel1-6, tau 0.30 s, its observer rule, all six "
+                        "models) or 'robust' (estimator pmf, tau 0.25 s, observer search, model 2)")
+    p.add_argument("--fixed-model", choices=("engine", "nominal-cell", "eq4.35"), default=None,
+                   help="fixed: which stand-in for the controller of Tuken et al. [1] (Section 6.5): engine "
+                        "(default: PROGRAM ENGINE's safe controller with the listing's constants), nominal-cell "
+                        "(re-identified on the nominal cell with --config's estimator) or eq4.35 (ONESHOT's "
+                        "design from Eq 4.35)")
     p.add_argument("--fsample", type=int, default=None, metavar="HZ",
                    help="one-shot strategies: control rate instead of the listing's KDEL/FSAMPLE table "
                         "(finding S18)")
@@ -65,9 +71,18 @@ def add_strategy_flags(p) -> None:
 
 def strategy_options(args) -> dict:
     opts = {}
+    fixed_model = getattr(args, "fixed_model", None)
+    if fixed_model is not None:
+        if args.strategy != "fixed":
+            raise ValueError("--fixed-model applies to the fixed strategy only")
+        if fixed_model != "engine":
+            opts["model"] = fixed_model
     if getattr(args, "config", None) not in (None, "listing"):
         if args.strategy == "adaptive":
             raise ValueError("--config applies to the one-shot, gain-scheduling and fixed strategies")
+        if args.strategy == "fixed" and fixed_model in (None, "engine"):
+            raise ValueError("--config applies to the fixed strategy with --fixed-model nominal-cell or eq4.35 "
+                             "(ENGINE's safe controller designs nothing)")
         opts["config"] = args.config
     if getattr(args, "fsample", None) is not None:
         if args.strategy not in ("one-shot", "one-shot-cancel"):
@@ -131,8 +146,16 @@ def reference_cycle(args):
     return cycle
 
 
+def check_seed(value, name: str = "--seed") -> int:
+    """A seed for numpy's generators: a non-negative integer, else a one-line ValueError naming ``name``."""
+    if isinstance(value, bool) or int(value) != value or value < 0:
+        raise ValueError(f"{name} must be a non-negative integer (numpy seeds), got {value}")
+    return int(value)
+
+
 def check_args(args) -> None:
     """Every range and --out, before any work (a one-line ValueError naming the argument)."""
+    check_seed(args.seed)
     if args.out is not None:
         from ..hardware.journal import check_out_dir
         check_out_dir(args.out)
@@ -162,6 +185,37 @@ def make_cell(args, cell_opts: dict, journal=None, strategy_opts=None):
                            journal=journal, speedup=cell_opts.get("speedup"))
 
 
+#: exit codes of ``python -m tuken run`` (README, "Reliability")
+EXIT_VALID, EXIT_ERROR, EXIT_USAGE, EXIT_INVALID, EXIT_UNSAFE = 0, 1, 2, 3, 4
+
+
+def safe_state_of(run) -> dict:
+    """How the cell was left: ``verified`` (rack closed, or the fuel cut verified; the dynamometer
+    stopped), ``how`` and ``notes``; the safe stop's outcome when there was one.
+
+    Parameters
+    ----------
+    run : tuken.run.CycleRun
+
+    Returns
+    -------
+    dict
+    """
+    ss = (run.cell_info or {}).get("safe_state")
+    if ss is None:
+        return {"verified": True, "how": "shutdown (STOP: rack closed, dynamometer stopped)", "notes": []}
+    how = ("rack closed" if ss.get("rack_closed") else
+           "fuel shutoff read back cut, torque at motoring" if ss.get("fuel_cut_verified") else "not verified")
+    return {**ss, "verified": bool(ss.get("verified")), "how": how}
+
+
+def unsafe_line(safe: dict) -> str:
+    """The first printed line of a run whose cell is not verified safe ('' otherwise)."""
+    if safe.get("verified"):
+        return ""
+    return "STOPPED, CELL NOT VERIFIED SAFE (exit 4): " + ("; ".join(safe.get("notes") or []) or "no safe state")
+
+
 def _main(args) -> int:
     from ..hardware.journal import RunRecord
     from ..run import run_cycle
@@ -176,7 +230,7 @@ def _main(args) -> int:
         rec = RunRecord(args.out, meta={"strategy": args.strategy, "seed": args.seed, "cell": args.cell,
                                         "cycle_s": len(cyc)})
     try:
-        journal = rec.journal_path if rec is not None else None
+        journal = rec.journal if rec is not None else None
         cell = make_cell(args, copts, journal, sopts)
         if cell is None and journal is not None:
             copts["journal"] = journal
@@ -188,30 +242,41 @@ def _main(args) -> int:
             with cell:
                 run = run_cycle(args.strategy, cell=cell, cycle=cyc, seed=args.seed, progress=progress,
                                 strategy_options=sopts, record=rec)
-        if rec is not None:
-            rec.finish(run.completed, run.abort_reason, run.stopped_at_s, verdict=run.verdict,
-                       stop_text=run.stop_text)
-    finally:
+    except BaseException as exc:
         if rec is not None and not rec.finished:
-            import sys
-            exc = sys.exc_info()[1]
-            rec.finish(False, f"run ended by {type(exc).__name__}: {exc}" if exc else "run not finished")
-    if args.out:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        d = run.save(args.out)
-        fig = run.plot()
-        fig.savefig(d / "run.png", dpi=110)
-        plt.close(fig)
+            rec.finish(False, f"run ended by {type(exc).__name__}: {exc}")
+        raise
+    safe = safe_state_of(run)
+    loud = unsafe_line(safe)
+    code = EXIT_UNSAFE if loud else (EXIT_VALID if run.valid else EXIT_INVALID)
+    missing = []
+    if rec is not None:
+        missing = rec.write_outputs(run, safe)
+        rec.finish(run.completed and not missing, run.abort_reason if not missing else
+                   (run.abort_reason + "; " if run.abort_reason else "") + "outputs not written: "
+                   + "; ".join(missing),
+                   run.stopped_at_s, verdict=run.verdict, stop_text=run.stop_text,
+                   cell_verified_safe=safe["verified"], safe_state=safe, exit_code=code if not missing
+                   else max(code, EXIT_INVALID), missing=missing)
+        if missing and code == EXIT_VALID:
+            code = EXIT_INVALID
     if args.json:
         out = run.as_dict()
         out["prefilter_rad_s"] = args.prefilter
-        print(json.dumps(out, indent=2))
+        out = {"cell_verified_safe": safe["verified"], "safe_state": safe, **out}
+        if loud:
+            import sys
+            print(loud, file=sys.stderr)
+        print(json.dumps(out, indent=2, default=str))
     else:
+        if loud:
+            print(loud)
         print(run.to_text())
         t = run.timings
         print(f"time: preparation {t.get('prepare', 0):.1f} s, cycle {t.get('cycle', 0):.1f} s")
         if args.out:
-            print(f"run written to {args.out}")
-    return 0 if run.valid else 3
+            if missing:
+                print(f"outputs NOT complete in {args.out}: " + "; ".join(missing))
+            else:
+                print(f"run written to {args.out}")
+    return code
