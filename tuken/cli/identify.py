@@ -47,15 +47,19 @@ def _cand(c) -> dict:
 
 
 def run_identification(prefilter: float = 1.45, seed: int = 0, speed_rpm: float = 1200.0, turbocharged: bool = True,
-                       method: str | None = None, cell: str = "physical", config: str = "listing"):
+                       method: str | None = None, cell: str = "physical", config: str = "listing",
+                       criterion: str | None = None):
     """Run the step tests and identify them; returns ``{"throttle": res, "speed": res}``.
     ``cell``: ``"physical"`` or ``"identified"`` (``SimulatedTestCell(model=...)``); ``method``:
-    the estimator (default: ``config``'s, :mod:`tuken.strategies.config`)."""
+    the estimator (default: ``config``'s, :mod:`tuken.strategies.config`); ``criterion``: the
+    selection rule of :func:`tuken.ident.identify_step` instead of the configuration's."""
     from tuken.hardware import SafetyStop, SimulatedTestCell
     from tuken.ident import identify_step
     from tuken.strategies import get_config
 
     method, ident_opts = get_config(config).identification(method)
+    if criterion is not None:
+        ident_opts = {**ident_opts, "criterion": criterion}
 
     from .run import check_prefilter
     check_prefilter(prefilter)
@@ -76,6 +80,10 @@ def run_identification(prefilter: float = 1.45, seed: int = 0, speed_rpm: float 
                                    **ident_opts)}
 
 
+_CRITERION_NAMES = {"sse": "minimum SSE", "bic": "minimum BIC", "aicc": "minimum AICc", "aic": "minimum AIC",
+                    "yic": "minimum YIC"}
+
+
 def _table(name: str, delay_name: str, res) -> str:
     lines = [f"{name}", f"{'Case':>4} {'n':>2} {delay_name:>5} {'a1':>8} {'a2':>8} {'a3':>8} {'b1':>8} {'b2':>8} "
              f"{'b3':>8} {'SSE':>9}"]
@@ -86,7 +94,7 @@ def _table(name: str, delay_name: str, res) -> str:
         mark = "*" if res.best is not None and c.model == res.best.model else " "
         lines.append(f"{c.model:>3}{mark} {len(c.den) - 1:>2} {c.delay_s:5.2f} {f(a[0])} {f(a[1])} {f(a[2])} "
                      f"{f(b[0])} {f(b[1])} {f(b[2])} {c.sse:9.0f}")
-    lines.append("  * selected (minimum SSE)")
+    lines.append(f"  * selected ({_CRITERION_NAMES.get(res.criterion, res.criterion)})")
     lines.append("")
     lines.append(f"{'Case':>4}  {'pole locations':40s} {'zero locations'}")
     for c in res.candidates:
@@ -104,7 +112,8 @@ def main(args) -> int:
     from tuken.strategies import get_config
     method = get_config(config).identification(getattr(args, "method", None))[0]
     try:
-        out = run_identification(args.prefilter, args.seed, args.speed, not args.no_turbo, method, cell, config)
+        out = run_identification(args.prefilter, args.seed, args.speed, not args.no_turbo, method, cell, config,
+                                 getattr(args, "criterion", None))
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
