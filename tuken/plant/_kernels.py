@@ -42,8 +42,8 @@ NIS = 10
  K_GM, K_GR0, K_GGEAR, K_GKL, K_GAREA, K_GKT, K_GF0, K_GKM, K_GXMAX, K_GGRID,
  K_DEXTRA, K_DSCALE, K_CKE, K_CEPS, K_CA, K_CNA, K_CNG, K_TF0, K_B, K_ABS, K_MOT, K_MAXT,
  K_PFA, K_PFGN, K_REFFRAC, K_SPNOISE, K_NOISE, K_REFON, K_REFN,
- K_PIDLE, K_LAT, K_PQ, K_NOPA, K_KE, K_FLOOR, K_IDENT) = range(44)
-NK = 44
+ K_PIDLE, K_LAT, K_PQ, K_NOPA, K_KE, K_FLOOR, K_IDENT, K_CINVQB, K_ADC) = range(46)
+NK = 46
 
 # converter and calibration constants (tuken.plant.converter)
 _ADC = 4095
@@ -177,8 +177,11 @@ def _delay_update(ist, c, buf, q, rpm):
 def _combustion_update(fs, c, q):
     """Mirror of :meth:`tuken.plant.blocks.Combustion.update`."""
     z = fs[CZ]
-    eps = c[K_CEPS]
-    te = c[K_CKE] * ((1.0 - eps) * q + eps * z)
+    e = c[K_CEPS]
+    if c[K_CINVQB] != 0.0:
+        b = z * c[K_CINVQB]
+        e = e * (1.0 if b > 1.0 else (b if b > 0.0 else 0.0))
+    te = c[K_CKE] * ((1.0 - e) * q + e * z)
     fs[CZ] = c[K_CA] * z + (1.0 - c[K_CA]) * q
     return te
 
@@ -272,7 +275,10 @@ def _physical_step(fs, ist, c, gtab, ad, bd, fl_rpm, fl_q, dbuf, rbuf, noise, qt
     white = _normal(ist, noise) if c[K_NOISE] != 0.0 else 0.0
     fs[PY] = c[K_PFA] * fs[PY] + (1.0 - c[K_PFA]) * fs[DTL]
     fs[PN] = c[K_PFA] * fs[PN] + c[K_PFGN] * white
-    fs[TQ] = fs[PY] + fs[PN]
+    tq = fs[PY] + fs[PN]
+    if c[K_NOISE] != 0.0 and c[K_ADC] != 0.0:
+        tq += c[K_ADC] * _normal(ist, noise)        # white at the converter input
+    fs[TQ] = tq
     fs[T] = t + c[K_DT]
     _update_outputs(fs, ist, c, noise)
 
@@ -360,6 +366,8 @@ def _identified_step(fs, ist, c, tp, td, p0t, vt, ad, bd, fl_rpm, fl_q, bp, bdl,
             fs[CN] = c[K_CNA] * fs[CN] + c[K_CNG] * _normal(ist, noise)
             fs[CNF] = c[K_PQ] * fs[CNF] + (1 - c[K_PQ]) * fs[CN]
         n = fs[PN] + fs[CNF]
+        if c[K_ADC] != 0.0:
+            n += c[K_ADC] * _normal(ist, noise)
     fs[TQ] = y + n
     fs[T] = t + c[K_DT]
     _update_outputs(fs, ist, c, noise)
@@ -367,7 +375,7 @@ def _identified_step(fs, ist, c, tp, td, p0t, vt, ad, bd, fl_rpm, fl_q, bp, bdl,
 
 @njit
 def _run_physical(target, fs, ist, c, gtab, ad, bd, fl_rpm, fl_q, dbuf, rbuf, noise, qt, qk, qv):
-    """Physical periods while ``fs[T] < target`` and three noise samples are left.
+    """Physical periods while ``fs[T] < target`` and four noise samples are left.
 
     Returns
     -------
@@ -376,7 +384,7 @@ def _run_physical(target, fs, ist, c, gtab, ad, bd, fl_rpm, fl_q, dbuf, rbuf, no
     """
     nn = noise.shape[0] if c[K_NOISE] != 0.0 else 1 << 62
     while fs[T] < target:
-        if ist[NOISE_I] + 3 > nn:
+        if ist[NOISE_I] + 4 > nn:
             return 0
         _physical_step(fs, ist, c, gtab, ad, bd, fl_rpm, fl_q, dbuf, rbuf, noise, qt, qk, qv)
     return 1
@@ -384,10 +392,10 @@ def _run_physical(target, fs, ist, c, gtab, ad, bd, fl_rpm, fl_q, dbuf, rbuf, no
 
 @njit
 def _run_identified(target, fs, ist, c, tp, td, p0t, vt, ad, bd, fl_rpm, fl_q, bp, bdl, rbuf, noise, qt, qk, qv):
-    """Identified-cell periods while ``fs[T] < target`` and three noise samples are left (see :func:`_run_physical`)."""
+    """Identified-cell periods while ``fs[T] < target`` and four noise samples are left (see :func:`_run_physical`)."""
     nn = noise.shape[0] if c[K_NOISE] != 0.0 else 1 << 62
     while fs[T] < target:
-        if ist[NOISE_I] + 3 > nn:
+        if ist[NOISE_I] + 4 > nn:
             return 0
         _identified_step(fs, ist, c, tp, td, p0t, vt, ad, bd, fl_rpm, fl_q, bp, bdl, rbuf, noise, qt, qk, qv)
     return 1
@@ -423,7 +431,8 @@ def _constants(plant) -> tuple:
     c[K_GM], c[K_GR0], c[K_GGEAR], c[K_GKL] = g.m, g.r0, g.gear, g.kl
     c[K_GAREA], c[K_GKT], c[K_GF0], c[K_GKM], c[K_GXMAX], c[K_GGRID] = g.area, g.kt, g.f0, g.km, g.x_max, g.grid_rpm
     c[K_DEXTRA], c[K_DSCALE] = dl.extra_s, dl.scale
-    c[K_CKE], c[K_CEPS], c[K_CA] = cb.ke, cb.eps, cb.a
+    c[K_CKE], c[K_CEPS], c[K_CA], c[K_CINVQB] = cb.ke, cb.eps, cb.a, cb.inv_qb
+    c[K_ADC] = p.adc_noise_ftlb
     c[K_CNA], c[K_CNG] = plant._cn_a, plant._cn_g
     c[K_TF0], c[K_B], c[K_ABS], c[K_MOT], c[K_MAXT] = dy.tf0, dy.B, dy.absorb_hp, dy.motor_hp, dy.max_torque
     c[K_PFA], c[K_PFGN] = pf.a, pf.gn
@@ -438,6 +447,7 @@ def _constants(plant) -> tuple:
         c[K_IDENT] = 1.0
         c[K_PIDLE], c[K_LAT], c[K_PQ], c[K_NOPA], c[K_FLOOR] = (plant.p_idle, plant.latency, plant._pq,
                                                                plant._nop_a, SREF_FLOOR_RPM)
+        c[K_ADC] = plant._adc
         arrays.update(tp=np.array(plant._tab["throttle"], dtype=float), td=np.array(plant._tab["speed"], dtype=float),
                       p0t=np.array(plant._tab["p0"], dtype=float), vt=np.array(plant._tab["V"], dtype=float))
     # the signature of everything copied, to notice a block replaced or retuned after the first call
