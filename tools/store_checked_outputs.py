@@ -55,6 +55,19 @@ def check_output(outputs) -> list[str]:
     return bad
 
 
+def _coalesce(outputs):
+    """Consecutive stream outputs of one stream joined (the kernel splits a print into chunks at
+    random points; nbval joins them before comparing), so the stored text is the same every run."""
+    out = []
+    for o in outputs:
+        if (o.get("output_type") == "stream" and out and out[-1].get("output_type") == "stream"
+                and out[-1].get("name") == o.get("name")):
+            out[-1]["text"] = "".join(out[-1]["text"]) + "".join(o.get("text", ""))
+        else:
+            out.append(o)
+    return out
+
+
 def store(path: Path) -> list[str]:
     import nbcache
 
@@ -71,7 +84,7 @@ def store(path: Path) -> list[str]:
         if not is_checked(cell):
             continue
         n += 1
-        outs = [json.loads(json.dumps(o)) for o in done.get("outputs", [])]
+        outs = _coalesce([json.loads(json.dumps(o)) for o in done.get("outputs", [])])
         for o in outs:
             o.pop("execution_count", None) if o.get("output_type") != "execute_result" else None
         bad = check_output(outs)
