@@ -19,7 +19,7 @@ from tuken.run import load_campaign_results  # noqa: E402
 from tuken.scorecard import ComparisonTable  # noqa: E402
 
 R, P, N = "reproduced", "consistent", "not reproduced"
-B = "by construction"
+B, I = "by construction", "inconclusive"
 
 EXPECTED = {
     'table6.1-cell-models': {

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import time
 
-from tuken.cell import SafetyStop
+from tuken.cell import SafetyStop, WatchdogTrip
 from tuken.plant.blocks import speed_from_volts, torque_from_volts
 
 __all__ = ["SafeState"]
@@ -18,6 +18,7 @@ class SafeState:
 
     def _on_hang(self, reason: str) -> None:
         # runs in the watchdog thread: act on the hardware now, raise in the loop later
+        self._wd_class = WatchdogTrip
         self._wd_reason = reason
         with self.lock:
             steps: list = []
@@ -25,6 +26,25 @@ class SafeState:
             self._safe_step(steps, "rack close (M-5)", 1, lambda: self.actuator.slew(-1))
             self._stop_dyno(steps, {"ok": False})
             self._event("watchdog", reason=reason)
+
+    def _on_link_lost(self, reason: str) -> None:
+        # runs in the actuator's heartbeat thread: the line is dead (or the drive silent), so the
+        # rack cannot be closed through it; cut the fuel now, the loop trips (and verifies) later
+        from tuken.cell import ActuatorTrip
+        if self.tripped is not None or self._in_safe_stop:
+            return                      # the safe stop is already running or done
+        self._wd_class = ActuatorTrip
+        self._wd_reason = f"actuator: {reason}"
+        steps: list = []
+        sh = getattr(self, "shutoff", None)
+        if sh is not None:              # the shutoff takes the plant's lock itself
+            self._safe_step(steps, "fuel shutoff (heartbeat lost)", 1, sh.cut)
+        self._safe_step(steps, "actuator stop (@)", 1, self.actuator.stop)
+        self._safe_step(steps, "rack close (M-5)", 1, lambda: self.actuator.slew(-1))
+        try:
+            self._event("heartbeat_lost", reason=reason, fuel_cut=sh is not None and bool(sh.read_back()))
+        except Exception:
+            pass
 
     #: safe stop: attempts of the stop/close pair, first back-off (cell s), back-off cap
     SAFE_STOP_ATTEMPTS = 5
@@ -105,7 +125,8 @@ class SafeState:
                                  + (f"{tq:.1f} ft-lb" if tq is not None else "not read")
                                  + f", limit {self.limits.fuel_cut_torque_ftlb:g} ft-lb)")
             elif not closed:
-                notes.append("no fuel shutoff on this cell")
+                notes.append("no fuel shutoff on this cell" if getattr(self, "shutoff", None) is None
+                             else "the fuel shutoff was not used")
             if not dyno["ok"]:
                 notes.append("stopping the dynamometer failed")
             verified = bool((closed or fuel_ok) and dyno["ok"])
@@ -173,7 +194,7 @@ class SafeState:
         except Exception:
             pass
 
-    #: the rack must start closing within this cell time after the close command, or the fuel is cut (s)
+    #: the rack must close by at least 0.01 V in every window of this cell time, or the fuel is cut (s)
     RACK_NOT_CLOSING_S = 1.5
     #: cell time within which the torque must fall to motoring after a fuel cut (s), and how long it
     #: must stay there (s)
@@ -191,8 +212,8 @@ class SafeState:
         With a fuel shutoff (``self.shutoff``) the dynamometer holds its speed until the
         rack is verified closed or the fuel cut is verified (the torque falling to motoring
         is the evidence, and it needs the speed held), and the fuel is cut when the serial
-        line fails (dead port or drive) or the rack has not started closing
-        :attr:`RACK_NOT_CLOSING_S` after the close command; without one the dynamometer is
+        line fails (dead port or drive) or the rack does not close by 0.01 V within
+        :attr:`RACK_NOT_CLOSING_S`; without one the dynamometer is
         stopped with the first pair, as before.
         """
         act = self.actuator
@@ -242,14 +263,17 @@ class SafeState:
                 closed = True
                 break
             if has_shutoff and not fuel["used"]:
-                if pos_first is None and pos_v is not None:
-                    pos_first = pos_v
-                if now - t0 >= self.RACK_NOT_CLOSING_S and (pos_first is None or pos_v is None
-                                                            or pos_v < pos_first + 0.01):
+                if pos_first is None:               # (cell time, position) at the start of a window
+                    pos_first = (now, pos_v)
+                elif now - pos_first[0] >= self.RACK_NOT_CLOSING_S:
+                    closing = pos_v is not None and pos_first[1] is not None and pos_v >= pos_first[1] + 0.01
+                    pos_first = (now, pos_v) if closing else pos_first
+                if pos_first is not None and now - pos_first[0] >= self.RACK_NOT_CLOSING_S:
                     at = "unread" if pos_v is None else f"{pos_v:.2f} V"
-                    self._cut_fuel(steps, fuel, f"the rack has not started closing ({at})")
-            if fuel["used"] and fuel.get("t_cut") is not None:
-                if tq is not None and tq == tq:
+                    self._cut_fuel(steps, fuel, f"the rack is not closing ({at}, less than 0.01 V in "
+                                                f"{self.RACK_NOT_CLOSING_S:g} s)")
+            if fuel["used"] and fuel.get("t_cut") is not None and not fuel["motoring"]:
+                if tq is not None and tq == tq:       # the torque that verified the cut is kept
                     fuel["torque_ftlb"] = tq
                     if tq <= lim:
                         fuel["t_low"] = now if fuel["t_low"] is None else fuel["t_low"]
@@ -259,8 +283,7 @@ class SafeState:
                         and not fuel["motoring"]:
                     fuel["motoring"] = True     # the fuel cut is verified: the engine is motored;
                     if not dyno["ok"]:          # the dynamometer may stop; the rack is still watched
-                        self._stop_dyno(steps, dyno)    # for the wall-clock minimum (the drive's
-                    t_end = min(t_end, now)             # own watchdog may close it)
+                        self._stop_dyno(steps, dyno)    # (the drive's own watchdog may close it)
                 if now - fuel["t_cut"] >= verify_s and fuel["t_low"] is None:
                     if not dyno["ok"]:
                         self._stop_dyno(steps, dyno)

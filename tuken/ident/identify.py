@@ -15,7 +15,7 @@ search over orders, a fixed or searched input delay, and three estimators:
     the dissertation's estimator: ZOH Poisson filters on both signals and the U-D
     recursive least squares of the listing (``rud``, P(0) = 1e10 I), lam = 1 unless given.
 
-Assumptions (stated, not checked): the input is held constant between samples (ZOH, as a
+Assumptions: the input is held constant between samples (ZOH, as a
 digital actuator command is); the system starts at rest, so subtract the operating point
 from ``u`` and ``y`` first (``y[0]`` and ``u[0]`` of a step test are usually that point).
 
@@ -39,15 +39,43 @@ Delay (``delay_s="search"``)
 
 Order selection (``structure="search"``)
     Every ``(n, m)`` with 1 <= n <= ``max_order``, 0 <= m < n is fitted; the selected one
-    minimises ``criterion``: ``"yic"`` (default; the Young information criterion of CONTSID,
-    which penalises badly defined parameters and so refuses over-parameterised models),
-    ``"aic"`` or ``"sse"`` (the listing's choice, which prefers the largest model).
+    minimises ``criterion`` (N samples, p parameters, the delay counted when it is searched):
+
+    ``"bic"`` (default)
+        BIC = N ln(SSE/N) + p ln N (Schwarz): consistent, i.e. it finds the true structure with
+        probability tending to one as N grows, and it gives the higher orders their due.  On
+        PRBS records of 1000 samples at 15 dB it picks (1,0), (2,1), (3,1) and (4,2) in all of
+        the seeds of ``tests/test_ident_structure.py`` (``benchmarks/ident_toolkit_mc.py``
+        prints the full tables).
+    ``"aicc"``, ``"aic"``
+        AIC = N ln(SSE/N) + 2 p and its small-sample correction AICc = AIC + 2 p (p+1)/(N-p-1):
+        they overfit a structure in about one record in ten.
+    ``"yic"``
+        the Young information criterion of CONTSID, ln(SSE/N / var y) + ln(mean_i P_ii/theta_i^2),
+        which penalises badly defined parameters; on its own it refuses the true model of a
+        higher-order plant (CONTSID reads it together with the fit R2_T): it underfits (3,1) and
+        (4,2) in every seed above.
+    ``"sse"``
+        the listing's least SSE (which prefers the largest model): what
+        :func:`~tuken.ident.identify_step`, and so the dissertation's reproductions, use.
+
+    The default was ``"yic"`` before (see ``CHANGELOG.md``).
+
+Validation
+    Every result carries ``.validation`` (:mod:`tuken.ident.validation`): residual whiteness
+    (Ljung-Box) and independence from the input (prewhitened cross-correlation), and whether a
+    searched delay sits at the end of its grid.  A model that fails (residuals correlated with
+    the input, or delay at the grid's end) says so in its repr and ``.summary()`` and raises an
+    :class:`~tuken.ident.IdentificationWarning` (``warn=False`` silences it).  ``converged``
+    says only that the SRIVC iteration converged.
 
 Data without information: a constant input, or an output the best model does not explain
 (F test of its fit against "no response", F < 10), raise
 :class:`~tuken.ident.NoInformationError` (a ``ValueError``) instead of returning a model.
 """
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 import scipy.optimize
@@ -56,6 +84,7 @@ from ._checks import NoInformationError, finite_array, positive
 from ._fit import (  # noqa: F401  (CRITERIA, IDENTIFY_METHODS, MIN_F, Identification, choose_lam re-exported)
     _GENERAL,
     CRITERIA,
+    DEFAULT_CRITERION,
     IDENTIFY_METHODS,
     MIN_F,
     FitRules,
@@ -70,8 +99,9 @@ from ._fit import (  # noqa: F401  (CRITERIA, IDENTIFY_METHODS, MIN_F, Identific
 from .models import resolve_structure
 from .pmf import pmf_moments
 from .srivc import srivc, srivc_step
+from .validation import IdentificationWarning, validate
 
-__all__ = ["Identification", "identify", "choose_lam", "CRITERIA", "IDENTIFY_METHODS", "MIN_F"]
+__all__ = ["Identification", "identify", "choose_lam", "CRITERIA", "DEFAULT_CRITERION", "IDENTIFY_METHODS", "MIN_F"]
 
 
 def _fit_structure(U, y, h, nm, method, delay_mode, delays, lam, max_iter, rules=_GENERAL):
@@ -90,7 +120,8 @@ def _fit_structure(U, y, h, nm, method, delay_mode, delays, lam, max_iter, rules
     estimator = "rud" if method == "pmf-1991" else "ls"
     hold = "foh" if estimator == "ls" else "zoh"
     lam_used, d0, den, num, sse, sse_grid = _grid_search(U, y, h, nm, lam, grid if delay_mode == "search" else [0.0],
-                                                         estimator=estimator, rows=rows, ewin=ewin, step=step)
+                                                         estimator=estimator, rows=rows, ewin=ewin, step=step,
+                                                         coarse=rules.coarse_delays)
     if delay_mode == "fixed":
         # exact (fractional / per-input) delays: PMF fit at the given delay(s)
         dl = np.broadcast_to(np.asarray(delays, float), (r_in,))
@@ -169,8 +200,8 @@ def _fit_structure(U, y, h, nm, method, delay_mode, delays, lam, max_iter, rules
 
 
 def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=None, lam=None,
-             criterion: str = "yic", *, max_order: int = 3, max_delay_s: float | None = None,
-             max_iter: int = 30, progress: bool = False) -> Identification:
+             criterion: str = DEFAULT_CRITERION, *, max_order: int = 3, max_delay_s: float | None = None,
+             max_iter: int = 30, progress: bool = False, warn: bool = True) -> Identification:
     """Identify a continuous-time model ``num(s)/den(s) e^{-delay_s s}`` from samples.
 
     Parameters
@@ -191,20 +222,24 @@ def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=No
         ``"search"`` (single input): delay grid 0..``max_delay_s`` and refinement.
     lam : float or None
         Poisson filter pole [rad/s]; None: chosen from the data (module docstring).
-    criterion : "yic" (default), "aic" or "sse"
-        Selection among structures.
+    criterion : "bic" (default), "aicc", "aic", "yic" or "sse"
+        Selection among structures (module docstring).
     max_order, max_delay_s : int, float
         Search ranges (``max_delay_s`` default: a quarter of the record).
     max_iter : int
         SRIVC iteration limit.
     progress : bool
         tqdm bar over the structures.
+    warn : bool
+        Raise :class:`~tuken.ident.IdentificationWarning` when the selected model fails its
+        residual tests (:mod:`tuken.ident.validation`); the tests are in ``.validation`` either way.
 
     Returns
     -------
     Identification
         ``.tf`` (control.TransferFunction, ``.tf.delay_s``), ``.tf_pade()``, ``.P``,
-        ``.se``, ``.fit``, ``.yic``, ``.plot()``, ``.candidates``.
+        ``.se``, ``.fit``, ``.bic``, ``.yic``, ``.plot()``, ``.candidates``, ``.validation``,
+        ``.summary()``.
 
     Raises
     ------
@@ -240,6 +275,8 @@ def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=No
         if np.ptp(U[:, k]) == 0:
             raise NoInformationError(f"u{'' if U.shape[1] == 1 else f'[:, {k}]'} is constant over the record: "
                                      "no excitation, nothing can be identified")
+    if np.ptp(y) == 0:
+        raise NoInformationError("y is constant over the record: no response, nothing can be identified")
     if lam is not None:
         lam = positive(lam, "lam")
     elif method == "pmf-1991":
@@ -266,6 +303,8 @@ def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=No
         dl = np.zeros(U.shape[1]) if delay_s is None else finite_array(delay_s, "delay_s")
         if dl.size not in (1, U.shape[1]) or np.any(dl < 0):
             raise ValueError(f"delay_s must be >= 0, one value or one per input, got {delay_s!r}")
+        if np.any(dl >= T - 10 * h):
+            raise ValueError(f"delay_s = {delay_s!r} s leaves less than 10 samples of the {T:g} s record")
         mode, delays = "fixed", np.broadcast_to(dl.ravel(), (U.shape[1],)).copy()
     it = structures
     if progress:
@@ -281,7 +320,8 @@ def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=No
             fits.append(Identification(u=u, y=y, criterion=criterion, **r))
     if not fits:
         raise NoInformationError("no structure gave a stable model of the record")
-    key = {"yic": lambda c: c.yic, "aic": lambda c: c.aic, "sse": lambda c: c.sse}[criterion]
+    key = {"yic": lambda c: c.yic, "aic": lambda c: c.aic, "aicc": lambda c: c.aicc, "bic": lambda c: c.bic,
+           "sse": lambda c: c.sse}[criterion]
     ok = [c for c in fits if np.isfinite(key(c))] or fits
     best = min(ok, key=key)
     if not best.F >= MIN_F:
@@ -290,4 +330,10 @@ def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=No
                                  "(pure noise, or a set-up that cannot fit the record, e.g. a fixed lam far "
                                  "from the plant's bandwidth)")
     object.__setattr__(best, "candidates", tuple(fits))
+    at_end = mode == "search" and float(best.delay_s) >= delays[-1] - 0.5 * h and delays[-1] > 0
+    val = validate(best.residuals(), U, delay_at_grid_end=at_end, method=method, scale=float(np.std(y)))
+    object.__setattr__(best, "validation", val)
+    if warn and not val.passed:
+        warnings.warn(f"identify: the {best.structure} model {val.describe()}; "
+                      + "; ".join(val.notes), IdentificationWarning, stacklevel=2)
     return best

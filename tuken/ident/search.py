@@ -55,7 +55,7 @@ import numpy as np
 from . import _kernels
 from ._checks import NoInformationError, finite_array, finite_scalar, positive
 from ._fit import MIN_F, FitRules, _result, choose_lam
-from .candidates import Candidate, StepIdentification
+from .candidates import STEP_CRITERIA, Candidate, StepIdentification
 from .discretize import convert_listing, sampled_step_response
 from .identify import _fit_structure
 from .models import MODEL_STRUCTURES, resolve_structure
@@ -140,6 +140,10 @@ def _validate(y, amplitude, step_index, h, models, max_delay_steps, method):
     if y.size < min_len:
         raise ValueError(f"record too short: {y.size} samples; need at least {min_len} for "
                          f"step_index={step_index}, max_delay_steps={max_delay_steps}")
+    big = float(np.max(np.abs(y)))
+    if big > 1e150:          # the sums of squares overflow: every candidate fails, silently
+        raise NoInformationError(f"y reaches {big:.3g}, beyond the estimator's floating-point range (its sums "
+                                 f"of squares overflow); rescale the record; no model identified")
     if np.ptp(y[int(step_index) - 1:]) == 0:
         raise NoInformationError("y is constant after the step: the record shows no response; "
                                  "no model identified")
@@ -154,7 +158,8 @@ def _step_input(N, step_index, amplitude):
 def _candidate(model, r, method, h, n_window):
     """:class:`Candidate` from the core's result fields ``r``."""
     return Candidate(model, r["num"], r["den"], float(r["delay_s"]), r["sse"], True, method, float(h), n_window,
-                     r["aic"], r["yic"], r["iterations"], P=r["P"], fit=r["fit"], r2=r["r2"], F=r["F"])
+                     r["aic"], r["yic"], r["iterations"], P=r["P"], fit=r["fit"], r2=r["r2"], F=r["F"],
+                     bic=r["bic"], aicc=r["aicc"])
 
 
 # ------------------------------------------------------------------- pmf and srivc
@@ -216,6 +221,9 @@ class _ListingFilters:
     def moments(self, x) -> np.ndarray:
         x = np.concatenate([[0.0], np.asarray(x, dtype=float).ravel()])
         Phi, G1 = self.Phi, self.G1
+        fast = _kernels.chain_filter(x, Phi, G1, G1, self.order, "zoh")       # compiled mirror, or None
+        if fast is not None:
+            return fast[:, 1:]
         p = Phi[0, 0]
         out = np.empty((self.order + 1, x.size))
         for k in range(self.order + 1):
@@ -243,6 +251,9 @@ def _rud_fit(ymom, umom, n, m, last, p0):
     from .rls import ud_update
     target, Phi = siso_regression((n, m), ymom[: n + 1], umom, 1.0)
     npar = Phi.shape[1]
+    theta = _kernels.ud_rls_rows(Phi, target, np.arange(n + 1, min(last, target.size)), p0, reject=False)
+    if theta is not None:                                                  # compiled mirror
+        return np.r_[1.0, theta[:n]], theta[n:].reshape(1, m + 1)
     D = [float(p0)] * npar
     U = [[1.0 if i == j else 0.0 for j in range(npar)] for i in range(npar)]
     th = [0.0] * npar
@@ -367,8 +378,9 @@ def identify_step(y, amplitude, step_index: int = 250, h: float = 0.02, models=(
         record by the rule of :mod:`tuken.ident.identify` (:func:`~tuken.ident.choose_lam`,
         second-order model over the delay grid) -- use it for plants much faster or slower
         than 1 rad/s.
-    criterion : how ``best`` is chosen among valid candidates: ``"sse"`` (the listing),
-        ``"aic"`` or ``"yic"``.
+    criterion : how ``best`` is chosen among valid candidates: ``"sse"`` (the listing's rule, the
+        default, which the dissertation's reproductions use), ``"bic"``, ``"aicc"``, ``"aic"`` or
+        ``"yic"`` (:func:`tuken.ident.identify`'s module docstring).
     refine_delay : refine each model's delay below the grid step (``"pmf"``/``"srivc"``).
     progress : show a tqdm bar.
 
@@ -387,8 +399,8 @@ def identify_step(y, amplitude, step_index: int = 250, h: float = 0.02, models=(
     (2, 0.4, array([3.8, 4.5, 6. ]))
     """
     y, models = _validate(y, amplitude, step_index, h, models, max_delay_steps, method)
-    if criterion not in ("sse", "aic", "yic"):
-        raise ValueError(f"criterion must be 'sse', 'aic' or 'yic', got {criterion!r}")
+    if criterion not in STEP_CRITERIA:
+        raise ValueError(f"criterion must be one of {STEP_CRITERIA}, got {criterion!r}")
     if lam is None:
         if method == "pmf-1991":
             lam = 1.0

@@ -10,9 +10,11 @@ whole runs of both cells.
 :func:`advance_until` is the hook's entry point: it copies the plant's state into arrays,
 runs base periods until the plant's time reaches a target, and writes the state back, so
 that everything outside the stepping (the converter reads, the actuator commands, ``trim``,
-the fault injection) keeps working on the Python objects.  A period that needs a fresh block
-of noise samples, or a plant with a torque override (fault injection), is stepped by the
-Python reference.
+the fault injection) keeps working on the Python objects; the delay lines are numpy arrays
+that the Python block and the kernel share.  A period that needs a fresh block of noise
+samples, a plant with a torque override, or a plant with a method replaced on the instance
+(fault injection, e.g. the fuel shutoff's ``full_load_fuel``) is stepped by the Python
+reference.
 
 State layout: ``fs`` (floats) and ``ist`` (integers) below; the constants of the blocks are
 collected once per plant (:func:`_constants`).
@@ -40,8 +42,8 @@ NIS = 10
  K_GM, K_GR0, K_GGEAR, K_GKL, K_GAREA, K_GKT, K_GF0, K_GKM, K_GXMAX, K_GGRID,
  K_DEXTRA, K_DSCALE, K_CKE, K_CEPS, K_CA, K_CNA, K_CNG, K_TF0, K_B, K_ABS, K_MOT, K_MAXT,
  K_PFA, K_PFGN, K_REFFRAC, K_SPNOISE, K_NOISE, K_REFON, K_REFN,
- K_PIDLE, K_LAT, K_PQ, K_NOPA, K_KE, K_FLOOR, K_IDENT) = range(44)
-NK = 44
+ K_PIDLE, K_LAT, K_PQ, K_NOPA, K_KE, K_FLOOR, K_IDENT, K_CINVQB, K_ADC) = range(46)
+NK = 46
 
 # converter and calibration constants (tuken.plant.converter)
 _ADC = 4095
@@ -175,8 +177,11 @@ def _delay_update(ist, c, buf, q, rpm):
 def _combustion_update(fs, c, q):
     """Mirror of :meth:`tuken.plant.blocks.Combustion.update`."""
     z = fs[CZ]
-    eps = c[K_CEPS]
-    te = c[K_CKE] * ((1.0 - eps) * q + eps * z)
+    e = c[K_CEPS]
+    if c[K_CINVQB] != 0.0:
+        b = z * c[K_CINVQB]
+        e = e * (1.0 if b > 1.0 else (b if b > 0.0 else 0.0))
+    te = c[K_CKE] * ((1.0 - e) * q + e * z)
     fs[CZ] = c[K_CA] * z + (1.0 - c[K_CA]) * q
     return te
 
@@ -270,7 +275,10 @@ def _physical_step(fs, ist, c, gtab, ad, bd, fl_rpm, fl_q, dbuf, rbuf, noise, qt
     white = _normal(ist, noise) if c[K_NOISE] != 0.0 else 0.0
     fs[PY] = c[K_PFA] * fs[PY] + (1.0 - c[K_PFA]) * fs[DTL]
     fs[PN] = c[K_PFA] * fs[PN] + c[K_PFGN] * white
-    fs[TQ] = fs[PY] + fs[PN]
+    tq = fs[PY] + fs[PN]
+    if c[K_NOISE] != 0.0 and c[K_ADC] != 0.0:
+        tq += c[K_ADC] * _normal(ist, noise)        # white at the converter input
+    fs[TQ] = tq
     fs[T] = t + c[K_DT]
     _update_outputs(fs, ist, c, noise)
 
@@ -358,6 +366,8 @@ def _identified_step(fs, ist, c, tp, td, p0t, vt, ad, bd, fl_rpm, fl_q, bp, bdl,
             fs[CN] = c[K_CNA] * fs[CN] + c[K_CNG] * _normal(ist, noise)
             fs[CNF] = c[K_PQ] * fs[CNF] + (1 - c[K_PQ]) * fs[CN]
         n = fs[PN] + fs[CNF]
+        if c[K_ADC] != 0.0:
+            n += c[K_ADC] * _normal(ist, noise)
     fs[TQ] = y + n
     fs[T] = t + c[K_DT]
     _update_outputs(fs, ist, c, noise)
@@ -365,7 +375,7 @@ def _identified_step(fs, ist, c, tp, td, p0t, vt, ad, bd, fl_rpm, fl_q, bp, bdl,
 
 @njit
 def _run_physical(target, fs, ist, c, gtab, ad, bd, fl_rpm, fl_q, dbuf, rbuf, noise, qt, qk, qv):
-    """Physical periods while ``fs[T] < target`` and three noise samples are left.
+    """Physical periods while ``fs[T] < target`` and four noise samples are left.
 
     Returns
     -------
@@ -374,7 +384,7 @@ def _run_physical(target, fs, ist, c, gtab, ad, bd, fl_rpm, fl_q, dbuf, rbuf, no
     """
     nn = noise.shape[0] if c[K_NOISE] != 0.0 else 1 << 62
     while fs[T] < target:
-        if ist[NOISE_I] + 3 > nn:
+        if ist[NOISE_I] + 4 > nn:
             return 0
         _physical_step(fs, ist, c, gtab, ad, bd, fl_rpm, fl_q, dbuf, rbuf, noise, qt, qk, qv)
     return 1
@@ -382,10 +392,10 @@ def _run_physical(target, fs, ist, c, gtab, ad, bd, fl_rpm, fl_q, dbuf, rbuf, no
 
 @njit
 def _run_identified(target, fs, ist, c, tp, td, p0t, vt, ad, bd, fl_rpm, fl_q, bp, bdl, rbuf, noise, qt, qk, qv):
-    """Identified-cell periods while ``fs[T] < target`` and three noise samples are left (see :func:`_run_physical`)."""
+    """Identified-cell periods while ``fs[T] < target`` and four noise samples are left (see :func:`_run_physical`)."""
     nn = noise.shape[0] if c[K_NOISE] != 0.0 else 1 << 62
     while fs[T] < target:
-        if ist[NOISE_I] + 3 > nn:
+        if ist[NOISE_I] + 4 > nn:
             return 0
         _identified_step(fs, ist, c, tp, td, p0t, vt, ad, bd, fl_rpm, fl_q, bp, bdl, rbuf, noise, qt, qk, qv)
     return 1
@@ -421,7 +431,8 @@ def _constants(plant) -> tuple:
     c[K_GM], c[K_GR0], c[K_GGEAR], c[K_GKL] = g.m, g.r0, g.gear, g.kl
     c[K_GAREA], c[K_GKT], c[K_GF0], c[K_GKM], c[K_GXMAX], c[K_GGRID] = g.area, g.kt, g.f0, g.km, g.x_max, g.grid_rpm
     c[K_DEXTRA], c[K_DSCALE] = dl.extra_s, dl.scale
-    c[K_CKE], c[K_CEPS], c[K_CA] = cb.ke, cb.eps, cb.a
+    c[K_CKE], c[K_CEPS], c[K_CA], c[K_CINVQB] = cb.ke, cb.eps, cb.a, cb.inv_qb
+    c[K_ADC] = p.adc_noise_ftlb
     c[K_CNA], c[K_CNG] = plant._cn_a, plant._cn_g
     c[K_TF0], c[K_B], c[K_ABS], c[K_MOT], c[K_MAXT] = dy.tf0, dy.B, dy.absorb_hp, dy.motor_hp, dy.max_torque
     c[K_PFA], c[K_PFGN] = pf.a, pf.gn
@@ -436,6 +447,7 @@ def _constants(plant) -> tuple:
         c[K_IDENT] = 1.0
         c[K_PIDLE], c[K_LAT], c[K_PQ], c[K_NOPA], c[K_FLOOR] = (plant.p_idle, plant.latency, plant._pq,
                                                                plant._nop_a, SREF_FLOOR_RPM)
+        c[K_ADC] = plant._adc
         arrays.update(tp=np.array(plant._tab["throttle"], dtype=float), td=np.array(plant._tab["speed"], dtype=float),
                       p0t=np.array(plant._tab["p0"], dtype=float), vt=np.array(plant._tab["V"], dtype=float))
     # the signature of everything copied, to notice a block replaced or retuned after the first call
@@ -446,7 +458,7 @@ def _constants(plant) -> tuple:
 class _State:
     """The arrays of one plant's compiled stepping (kept on the plant between calls)."""
 
-    __slots__ = ("key", "c", "a", "ident", "fs", "ist", "noise_src", "noise")
+    __slots__ = ("key", "c", "a", "ident", "fs", "ist", "noise_src", "noise", "qt", "qk", "qv")
 
     def __init__(self, plant):
         self.key, self.c, self.a, self.ident = _constants(plant)
@@ -454,18 +466,46 @@ class _State:
         self.ist = np.zeros(NIS, dtype=np.int64)
         self.noise_src = None
         self.noise = np.zeros(0)
+        self._queue(16)
+
+    def _queue(self, n):
+        self.qt, self.qk, self.qv = np.empty(n), np.empty(n, dtype=np.int64), np.empty(n)
+
+
+def _key(plant) -> tuple:
+    return (plant.actuator, plant.governor, plant.delay, plant.combustion, plant.dyno, plant.prefilter,
+            plant.prefilter.gn, plant._cn_g, plant.noise)
 
 
 def _state(plant) -> _State:
     st = plant.__dict__.get("_fast_state")
-    if st is not None:
-        act, g, dl, cb, dy, pf = (plant.actuator, plant.governor, plant.delay, plant.combustion, plant.dyno,
-                                  plant.prefilter)
-        if st.key == (id(act), id(g), id(dl), id(cb), id(dy), id(pf), pf.gn, plant._cn_g, plant.noise):
-            return st
-    st = _State(plant)
-    plant.__dict__["_fast_state"] = st
+    if st is None or st.key != _key(plant):
+        st = _State(plant)
+        st.key = _key(plant)
+        plant.__dict__["_fast_state"] = st
     return st
+
+
+def _shared(owner, name: str):
+    """The block's buffer as a float array the Python block and the kernel both use in place
+    (the Python code only indexes it; a ``reset`` or ``trim`` that puts a new list there is
+    seen here and copied once)."""
+    buf = getattr(owner, name)
+    if type(buf) is not np.ndarray:
+        buf = np.array(buf, dtype=float)
+        setattr(owner, name, buf)
+    return buf
+
+
+_METHODS: dict = {}
+
+
+def _methods(cls) -> frozenset:
+    """Names of the plant class's methods (an instance attribute of one of them is a patch)."""
+    m = _METHODS.get(cls)
+    if m is None:
+        m = _METHODS[cls] = frozenset(n for n in dir(cls) if callable(getattr(cls, n, None)) and not n.startswith("__"))
+    return m
 
 
 def advance_until(plant, target: float) -> None:
@@ -478,80 +518,64 @@ def advance_until(plant, target: float) -> None:
     target : float
         Plant time (s).
     """
-    if plant.t >= target:
-        return
-    if plant.torque_override is not None or "step" in plant.__dict__ or target - plant.t <= plant.dt:
-        # fault injection, or a single period (copying the state in and out costs more than
-        # the period): the reference path
-        while plant.t < target:
-            plant.step()
-        return
-    st = _state(plant)
-    fs, ist, a = st.fs, st.ist, st.a
-    act, dy = plant.actuator, plant.dyno
-    # ---- state in
-    fs[T], fs[Q], fs[TE], fs[TQ], fs[CN], fs[WSET] = plant.t, plant.q, plant.te, plant.tq_meas, plant._cn, plant.wset
-    fs[ASTEPS], fs[ATARGET], fs[DW], fs[DI], fs[DTL], fs[DWR] = act.steps, act.target, dy.w, dy.I, dy.tl, dy.wr
-    ist[SLEW], ist[LIMIT_HIT], ist[STUCK] = act.slewing, act.limit_hit, act.stuck
-    ist[REF_I] = plant._ref_i
-    queue = act.queue
-    nq = len(queue)
-    ist[NQ] = nq
-    qt = np.empty(max(nq, 1))
-    qk = np.empty(max(nq, 1), dtype=np.int64)
-    qv = np.empty(max(nq, 1))
-    for j, item in enumerate(queue):
-        qt[j], qk[j], qv[j] = item
-    rbuf = np.array(plant._ref_buf, dtype=float)
-    if st.ident:
-        fs[NOP], fs[CNF], fs[PN] = plant._nop, plant._cnf, plant.prefilter.n
-        fs[XP0], fs[XP1], fs[XD0], fs[XD1] = plant._xp[0], plant._xp[1], plant._xd[0], plant._xd[1]
-        fs[UP0], fs[UP1] = plant._up[0], plant._up[1]
-        bp, bdl = np.array(plant._bp, dtype=float), np.array(plant._bd, dtype=float)
-    else:
-        g, dl, pf = plant.governor, plant.delay, plant.prefilter
-        fs[GX], fs[GV], fs[CZ], fs[PY], fs[PN] = g.x, g.v, plant.combustion.z, pf.y, pf.n
-        ist[DEL_I] = dl.i
-        dbuf = np.array(dl.buf, dtype=float)
     while True:
-        if plant._noise_buf is not st.noise_src:
-            st.noise_src = plant._noise_buf
-            st.noise = np.array(plant._noise_buf, dtype=float)
-        ist[NOISE_I] = plant._noise_i
-        if st.ident:
-            done = _jit.call(_run_identified, target, fs, ist, st.c, a["tp"], a["td"], a["p0t"], a["vt"], a["ad"], a["bd"],
-                                  a["fl_rpm"], a["fl_q"], bp, bdl, rbuf, st.noise, qt, qk, qv)
-        else:
-            done = _jit.call(_run_physical, target, fs, ist, st.c, a["gtab"], a["ad"], a["bd"], a["fl_rpm"], a["fl_q"], dbuf,
-                                rbuf, st.noise, qt, qk, qv)
-        plant._noise_i = int(ist[NOISE_I])
-        # ---- state out
-        plant.t, plant.q, plant.te, plant.tq_meas, plant._cn = (float(fs[T]), float(fs[Q]), float(fs[TE]),
-                                                               float(fs[TQ]), float(fs[CN]))
-        act.steps, act.target, act.slewing = float(fs[ASTEPS]), float(fs[ATARGET]), int(ist[SLEW])
-        act.limit_hit = bool(ist[LIMIT_HIT])
-        dy.w, dy.I, dy.tl, dy.wr = float(fs[DW]), float(fs[DI]), float(fs[DTL]), float(fs[DWR])
-        if len(queue) != ist[NQ]:
-            act.queue = [(float(qt[j]), int(qk[j]), int(qv[j])) for j in range(ist[NQ])]
-        plant._ref_i = int(ist[REF_I])
-        plant._ref_buf = rbuf.tolist()
-        if st.ident:
-            plant._nop, plant._cnf, plant.prefilter.n = float(fs[NOP]), float(fs[CNF]), float(fs[PN])
-            plant._xp[0], plant._xp[1], plant._xd[0], plant._xd[1] = (float(fs[XP0]), float(fs[XP1]),
-                                                                      float(fs[XD0]), float(fs[XD1]))
-            plant._up[0], plant._up[1] = float(fs[UP0]), float(fs[UP1])
-            plant._bp, plant._bd = bp.tolist(), bdl.tolist()
-        else:
-            g.x, g.v, plant.combustion.z, pf.y, pf.n = float(fs[GX]), float(fs[GV]), float(fs[CZ]), float(fs[PY]), \
-                float(fs[PN])
-            dl.i = int(ist[DEL_I])
-            dl.buf = dbuf.tolist()
-        plant.counts = (int(ist[C0]), int(ist[C1]), int(ist[C2]))
-        if done or plant.t >= target:
+        if plant.t >= target:
+            return
+        if plant.torque_override is not None or not _methods(type(plant)).isdisjoint(plant.__dict__):
+            # fault injection (a torque override, or a method replaced on the instance, as the
+            # fuel shutoff replaces full_load_fuel): the reference path
+            while plant.t < target:
+                plant.step()
+            return
+        if _advance(plant, target):
             return
         # the noise buffer runs low: one period on the reference path (it draws the next block)
         plant.step()
-        if plant.t >= target:
-            return
-        advance_until(plant, target)
-        return
+
+
+def _advance(plant, target: float) -> int:
+    st = _state(plant)
+    fs, ist, a = st.fs, st.ist, st.a
+    act, dy, pf = plant.actuator, plant.dyno, plant.prefilter
+    ident = st.ident
+    # ---- state in
+    fs[:17] = (plant.t, plant.q, plant.te, plant.tq_meas, plant._cn, plant.wset, act.steps, act.target,
+               0.0 if ident else plant.governor.x, 0.0 if ident else plant.governor.v,
+               0.0 if ident else plant.combustion.z, dy.w, dy.I, dy.tl, dy.wr, 0.0 if ident else pf.y, pf.n)
+    queue = act.queue
+    nq = len(queue)
+    if nq > st.qt.size:
+        st._queue(2 * nq)
+    qt, qk, qv = st.qt, st.qk, st.qv
+    for j, item in enumerate(queue):
+        qt[j], qk[j], qv[j] = item
+    if plant._noise_buf is not st.noise_src:
+        st.noise_src = plant._noise_buf
+        st.noise = np.array(plant._noise_buf, dtype=float)
+    ist[:7] = (act.slewing, act.limit_hit, act.stuck, 0 if ident else plant.delay.i, plant._ref_i, plant._noise_i, nq)
+    rbuf = _shared(plant, "_ref_buf")
+    if ident:
+        fs[17:] = (plant._nop, plant._cnf, plant._xp[0], plant._xp[1], plant._xd[0], plant._xd[1], plant._up[0],
+                   plant._up[1])
+        bp, bdl = np.array(plant._bp, dtype=float), np.array(plant._bd, dtype=float)
+        done = _jit.call(_run_identified, target, fs, ist, st.c, a["tp"], a["td"], a["p0t"], a["vt"], a["ad"],
+                         a["bd"], a["fl_rpm"], a["fl_q"], bp, bdl, rbuf, st.noise, qt, qk, qv)
+    else:
+        done = _jit.call(_run_physical, target, fs, ist, st.c, a["gtab"], a["ad"], a["bd"], a["fl_rpm"], a["fl_q"],
+                         _shared(plant.delay, "buf"), rbuf, st.noise, qt, qk, qv)
+    # ---- state out
+    (plant.t, plant.q, plant.te, plant.tq_meas, plant._cn, _, act.steps, act.target, gx, gv, cz,
+     dy.w, dy.I, dy.tl, dy.wr, py, pf.n, *rest) = fs.tolist()
+    slew, hit, _, di, plant._ref_i, plant._noise_i, nq2, c0, c1, c2 = ist.tolist()
+    act.slewing, act.limit_hit = slew, bool(hit)
+    if nq2 != nq:
+        act.queue = [(float(qt[j]), int(qk[j]), int(qv[j])) for j in range(nq2)]
+    plant.counts = (c0, c1, c2)
+    if ident:
+        plant._nop, plant._cnf = rest[0], rest[1]
+        plant._xp[0], plant._xp[1], plant._xd[0], plant._xd[1], plant._up[0], plant._up[1] = rest[2:]
+        plant._bp, plant._bd = bp.tolist(), bdl.tolist()
+    else:
+        plant.governor.x, plant.governor.v, plant.combustion.z, pf.y = gx, gv, cz, py
+        plant.delay.i = di
+    return done
