@@ -51,8 +51,8 @@ def test_fingerprint_item_holds(prints, cell, path, item):
 def test_fingerprint_items_can_fail():
     """The scoring is not true by construction: records like today's old cell (model 6 wins,
     short delays, small SSE, an RHP zero) fail the items."""
-    bad = {"best": 6, "delay_s": 0.12, "rhp_zero": True, "sse": {str(m): 80.0 for m in range(1, 7)},
-           "m2_valid": True, "m2_sse": 80.0, "m2_delay_s": 0.44, "m2_damping": 0.5, "m2_wn": 3.5,
+    bad = {"best": 6, "delay_s": 0.12, "rhp_zero": True, "sse": {str(m): 30.0 for m in range(1, 7)},
+           "m2_valid": True, "m2_sse": 30.0, "m2_delay_s": 0.44, "m2_damping": 0.2, "m2_wn": 3.5,
            "m2_poles": [[-1.75, 3.0], [-1.75, -3.0]], "seed": 0, "rpm": 1200.0}
     recs = {p: [dict(bad, seed=s) for s in range(20)] for p in PATHS}
     bands = {p: [dict(bad, best=5) for _ in range(5)] for p in PATHS}

@@ -369,7 +369,8 @@ class FingerprintItem:
     ``name`` says what is measured, ``source`` where the engine's value is printed,
     ``target`` the requirement and ``achieved`` the cell's value (text), ``value`` the
     achieved number the requirement is checked on, ``passed`` the verdict and ``rule`` how
-    the tolerance is set.
+    the tolerance is set, ``reference`` the number of the requirement (a threshold, the
+    printed value or the middle of the band).
     """
 
     name: str
@@ -379,10 +380,11 @@ class FingerprintItem:
     value: float
     passed: bool
     rule: str = ""
+    reference: float = float("nan")
 
     def as_dict(self) -> dict:
         return {"name": self.name, "source": self.source, "target": self.target, "achieved": self.achieved,
-                "value": self.value, "passed": self.passed, "rule": self.rule}
+                "value": self.value, "passed": self.passed, "rule": self.rule, "reference": self.reference}
 
 
 @dataclass(frozen=True)
@@ -554,15 +556,16 @@ def score_fingerprint(cell: str, seeds, records: dict, band_records: dict) -> Fi
                                      f"Table {btab}", f">= {fp['models_2_3_min_share']:.0%}",
                                      f"{n23 / n:.0%} (selected {counts})", n23 / n,
                                      n23 / n >= fp["models_2_3_min_share"] - 1e-12,
-                                     "the engine: 8 of 10 tests"))
+                                     "the engine: 8 of 10 tests", fp["models_2_3_min_share"]))
         items.append(FingerprintItem(f"{path}: model 6 selected (share of {n} idle records)", f"Table {btab}",
                                      f"<= {fp['model_6_max_share']:.0%}", f"{n6 / n:.0%}", n6 / n,
-                                     n6 / n <= fp["model_6_max_share"] + 1e-12, "the engine: 0 of 10 tests"))
+                                     n6 / n <= fp["model_6_max_share"] + 1e-12, "the engine: 0 of 10 tests",
+                                     fp["model_6_max_share"]))
         items.append(FingerprintItem(f"{path}: selected delay in {lo:.2f}-{hi:.2f} s (share)",
                                      "Section 6.1, Table " + btab, f">= {fp['delay_min_share']:.0%}",
                                      f"{nd / n:.0%} (range {min(dd):.2f}..{max(dd):.2f} s)" if dd else "none",
                                      nd / n, nd / n >= fp["delay_min_share"] - 1e-12,
-                                     "the engine: 10 of 10 tests"))
+                                     "the engine: 10 of 10 tests", fp["delay_min_share"]))
         slo, shi = fp["model2_sse_printed"][path]
         f = fp["sse_factor"]
         s2 = [r["m2_sse"] for r in rs if r["m2_sse"] is not None]
@@ -572,11 +575,11 @@ def score_fingerprint(cell: str, seeds, records: dict, band_records: dict) -> Fi
                                      f"{slo / f:.0f}..{shi * f:.0f}",
                                      f"{med:.0f} (range {min(s2):.0f}..{max(s2):.0f}; {ins} of {n} inside)"
                                      if s2 else "none", med, bool(s2) and slo / f <= med <= shi * f,
-                                     f"half to twice the printed range {slo}-{shi}"))
+                                     f"half to twice the printed range {slo:g}-{shi:g}", 0.5 * (slo + shi)))
         nr = sum(1 for r in rs if r["rhp_zero"])
         items.append(FingerprintItem(f"{path}: selected models with a right-half-plane zero", f"Table {rtab}",
                                      "0", f"{nr}", float(nr), nr == 0,
-                                     "by construction of the estimator: tmodel1-6 reject a parameter <= 0"))
+                                     "by construction of the estimator: tmodel1-6 reject a parameter <= 0", 0.0))
         tol = _second_order_tolerance(btab, ptab)
         for key, label in (("damping", "damping"), ("wn", "natural frequency (rad/s)")):
             v = [r["m2_" + key] for r in rs if r["m2_" + key] is not None]
@@ -586,7 +589,7 @@ def score_fingerprint(cell: str, seeds, records: dict, band_records: dict) -> Fi
                                          f"{pv:.3g} +- {t:.2g}",
                                          f"{med:.3g} (range {min(v):.3g}..{max(v):.3g})" if v else "none", med,
                                          bool(v) and abs(med - pv) <= t,
-                                         f"twice the largest deviation of Table {btab}'s second-order tests"))
+                                         f"twice the largest deviation of Table {btab}'s second-order tests", pv))
         bb = [r["best"] for r in band_records.get(path, [])]
         if bb:
             want = fp["band_model"]
@@ -594,7 +597,8 @@ def score_fingerprint(cell: str, seeds, records: dict, band_records: dict) -> Fi
             items.append(FingerprintItem(f"{path}: model {want} selected in the speed bands",
                                          "Table 6.8" if path == "throttle" else "Table 6.9", f"{len(bb)} of {len(bb)}",
                                          f"{nb} of {len(bb)} (selected {', '.join(str(b) for b in bb)})",
-                                         float(nb), nb == len(bb), "the engine: model 3 in all five bands"))
+                                         float(nb), nb == len(bb), "the engine: model 3 in all five bands",
+                                         float(len(bb))))
     del reference
     return Fingerprint(cell, tuple(int(s) for s in seeds), tuple(items), records, band_records)
 

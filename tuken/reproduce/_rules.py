@@ -8,7 +8,7 @@ from .. import memo
 from ..comparison import ComparisonTable
 
 #: groups whose (non-campaign) rows compare the simulated test cell with the 1991 engine
-CELL_GROUPS = ("calibration-idle", "calibration-one-shot-campaign", "calibration-prefilter-6.5",
+CELL_GROUPS = ("calibration-fingerprint", "calibration-idle", "calibration-one-shot-campaign", "calibration-prefilter-6.5",
                "calibration-speed-bands", "table6.1-cell-models", "table6.2-cell-roots", "table6.3-cell-models",
                "table6.4-cell-roots", "table6.1-6.3-selection", "fig6.5-convergence", "sec6.1-6.2-valid-tests",
                "sec6.1-one-shot-designs", "table6.8-bands-throttle", "table6.9-bands-speed",
@@ -21,6 +21,8 @@ CELL_GROUPS = ("calibration-idle", "calibration-one-shot-campaign", "calibration
 BY_CONSTRUCTION = {
     "calibration-idle": {None: ("", "the shipped cell is calibrated to the second-order idle models of "
                                     "Tables 6.1/6.3: its identified models match them by calibration")},
+    "calibration-fingerprint": {None: ("cell", "the cells are calibrated to the engine's identification "
+                                               "fingerprint (a missed item is a calibration failure)")},
     "calibration-prefilter-6.5": {6: ("static gain", "the cell's speed-torque gain is calibrated to Eq 6.24")},
     "calibration-speed-bands": {5: ("static gain", "the cell's band gains are calibrated to Table 6.11")},
     "ch3-listing-constants": {0: ("inertia coefficient", "the simulated cell is built with J = coefficient*60/pi, "

@@ -46,7 +46,7 @@ from ..cycle import JOHN_DEERE_4276T
 __all__ = ["TABLES", "LISTING", "SEEDS", "BAND_SEED", "PREFILTER_65_SEED", "OneShotTest", "one_shot",
            "campaign", "bands", "prefilter_65", "inertia_from_simulation", "delay_contributions", "table_3_1", "eq_3_5_delay",
            "listing_constants", "calibration_idle", "calibration_campaign", "calibration_prefilter_65",
-           "calibration_bands", "b_spread"]
+           "calibration_bands", "calibration_fingerprint", "b_spread"]
 
 #: listing constants not (yet) in :mod:`tuken.reference`, typed from the seed text
 #: (value, line of /work/shared/seed/000_e9f129a275f5b287.txt, the Fortran text)
@@ -459,6 +459,31 @@ def calibration_bands() -> ComparisonTable:
                                 "10-14; relative tolerance 50 % of the printed slope, consistent up to the cap of 50 % (cell rule)")
 
 
+def calibration_fingerprint() -> ComparisonTable:
+    """The engine's identification fingerprint on both cells: the calibration targets of the cells.
+
+    Every item of :func:`tuken.ident.calibration.fingerprint` (20 idle seeds per path and five
+    band tests per cell, the listing's estimator ``"pmf-1991"``) is one row.  The cells are
+    calibrated to these items, so the rows are labelled by construction and never counted as
+    reproduced; an item the cell misses is a *calibration failure*, said so in the row's reason
+    (and counted by :meth:`tuken.scorecard.Scorecard.calibration_failures`).
+    """
+    from tuken.ident.calibration import fingerprint
+    rows = []
+    for cell in ("physical", "identified"):
+        fp = fingerprint(cell)
+        for it in fp.items:
+            verdict = "calibration target met" if it.passed else "calibration failure: target missed"
+            rows.append(Comparison(it.source, f"{cell} cell, {it.name} (target {it.target})", float(it.reference),
+                                   float(it.value), kind="cell",
+                                   reason=f"{verdict}; achieved {it.achieved}; {it.rule}"))
+    return ComparisonTable("Calibration: the engine's identification fingerprint on both cells (pmf-1991)",
+                           tuple(rows),
+                           note="20 idle IDENT records per path and cell (seeds 0-19) and one per speed band, "
+                                "identified with the listing's estimator; the cells are calibrated to these "
+                                "items (by construction); a missed item is a calibration failure")
+
+
 TABLES = {
     "table3.1-derived": table_3_1,
     "eq3.5-firing-delay": eq_3_5_delay,
@@ -467,6 +492,7 @@ TABLES = {
     "calibration-one-shot-campaign": calibration_campaign,
     "calibration-prefilter-6.5": calibration_prefilter_65,
     "calibration-speed-bands": calibration_bands,
+    "calibration-fingerprint": calibration_fingerprint,
 }
 
 
