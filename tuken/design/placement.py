@@ -161,6 +161,52 @@ class PolePlacementDesign:
         """Shortcut for ``report.implementable``."""
         return self.report.implementable
 
+    def closed_loop(self, plant, smith=None, *, mismatch_path: str = "reference", feedforward=None, gd=None):
+        """The real loop of this controller around ``plant`` (:func:`tuken.design.report.close_loop`):
+        poles, margins, ``implementable`` false when it is unstable.
+
+        Parameters
+        ----------
+        plant : control.TransferFunction, control.StateSpace or (b, a[, delay_steps])
+            The "true" plant (sampled at :attr:`h` when continuous).
+        smith : (b0, a0, k), SmithPredictor or None
+            Smith model of the controller (the delay-free design model and its delay).
+        mismatch_path, feedforward, gd
+            As :func:`~tuken.design.report.close_loop`.
+
+        Returns
+        -------
+        LoopReport
+        """
+        from .report import close_loop
+        return close_loop(self.R, self.S, self.T, plant, self.h, smith=smith, mismatch_path=mismatch_path,
+                          feedforward=feedforward, gd=gd, nominal=self.report)
+
+    def mismatch_scan(self, gains=None, extra_delays=None, smith=None, *, plant=None,
+                      mismatch_path: str = "reference"):
+        """Stability of the real loop over plant gain factors and extra delays
+        (:func:`tuken.design.report.mismatch_scan`; ``.plot()`` draws the map).
+
+        Parameters
+        ----------
+        gains, extra_delays : array_like, optional
+            Gain factors and extra delays [samples].
+        smith : (b0, a0, k) or None
+            Smith model; the nominal plant is then ``b0/a0 z^-k`` unless ``plant`` is given.
+        plant : optional
+            Nominal plant (default: the Smith model, else the design plant ``b/a``).
+        mismatch_path : "reference" or "feedback"
+
+        Returns
+        -------
+        MismatchScan
+        """
+        from .report import mismatch_scan
+        if plant is None:
+            plant = (self.b, self.a) if smith is None else (smith[0], smith[1], smith[2])
+        return mismatch_scan(self.R, self.S, self.T, plant, self.h, gains, extra_delays, smith=smith,
+                             mismatch_path=mismatch_path)
+
     @property
     def Am(self):
         return self.model.Am
@@ -262,8 +308,10 @@ def _validate_plant(b, a, h, tau, am):
                          f"[1e-12, 1e12]): rescale the plant's units before designing")
     if len(b) >= len(a):
         raise ValueError(
-            f"the delay-free plant must be strictly proper (deg b = {len(b) - 1} < "
-            f"deg a = {len(a) - 1}); a ZOH-sampled plant always is")
+            f"the plant must be strictly proper (deg b < deg a), got deg b = {len(b) - 1} >= deg a = "
+            f"{len(a) - 1}: a biproper plant (a direct feedthrough, e.g. the ZOH sampling of a continuous "
+            "plant with deg num = deg den) cannot be placed; include the one-sample computational delay "
+            "(multiply a by z)")
     if not (isinstance(h, (int, float, np.floating)) and np.isfinite(h) and h > 0):
         raise ValueError(f"sampling period h must be a positive number of seconds, got {h}")
     if am is None and not (isinstance(tau, (int, float, np.floating))
@@ -281,7 +329,7 @@ def pole_placement(b, a=None, h: float | None = None, tau: float | None = 0.25, 
 
     Parameters
     ----------
-    b, a : array_like, or b a ``control.TransferFunction`` and a None
+    b, a : array_like, or b a ``control.TransferFunction`` or ``control.StateSpace`` and a None
         Delay-free z-domain plant ``B(z)/A(z)``, descending powers. ``a`` is normalised
         to monic if it is not; ``deg b < deg a`` is required.  Or the plant as a
         python-control ``TransferFunction``: discrete (``h`` = its ``dt``), or continuous
@@ -339,9 +387,9 @@ def pole_placement(b, a=None, h: float | None = None, tau: float | None = 0.25, 
     np.float64(1.0)
     """
     import control
-    if isinstance(b, control.TransferFunction):
+    if isinstance(b, (control.TransferFunction, control.StateSpace)):
         if a is not None:
-            raise TypeError("with a TransferFunction plant give the sampling period as h=..., not a")
+            raise TypeError("with a TransferFunction or StateSpace plant give the sampling period as h=..., not a")
         b, a, h, d = plant_polynomials(b, h)
         if d:
             a = np.concatenate([as_poly(a, "a"), np.zeros(d)])

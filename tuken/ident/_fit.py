@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import _kernels
 from ._checks import finite_array
 from .discretize import sampled_step_response
 from .models import resolve_structure, siso_regression, structure_of
@@ -16,10 +17,12 @@ from .pmf import pmf_moments, step_moments
 from .rls import UDRLS, batch_least_squares
 from .srivc import ModelView, _zoh_response, simulate
 
-__all__ = ["Identification", "choose_lam", "CRITERIA", "IDENTIFY_METHODS", "MIN_F"]
+__all__ = ["Identification", "choose_lam", "CRITERIA", "DEFAULT_CRITERION", "IDENTIFY_METHODS", "MIN_F"]
 
 
-CRITERIA = ("yic", "aic", "sse")
+CRITERIA = ("bic", "aicc", "aic", "yic", "sse")
+#: default of :func:`tuken.ident.identify` (``criterion``); the step front end keeps the listing's "sse"
+DEFAULT_CRITERION = "bic"
 IDENTIFY_METHODS = ("srivc", "pmf", "pmf-1991")
 #: F statistic of the fit below which a record carries no information (module docstring)
 MIN_F = 10.0
@@ -40,13 +43,19 @@ class Identification(ModelView):
         output-error information matrix sigma^2 (Psi^T Psi)^-1).
     sse : sum of squared simulation errors.  fit : 100 (1 - |y - yhat| / |y - mean y|) [%]
         (the "fit" of MATLAB's ``compare``).  r2 : 1 - SSE / sum(y - mean y)^2.
-    aic, yic : information criteria.  F : F statistic of the fit against "no response".
-    iterations, converged : of SRIVC (0 and True for the PMF methods).
+    aic, aicc, bic, yic : information criteria (``identify``'s module docstring).
+    F : F statistic of the fit against "no response".
+    iterations, converged : of SRIVC (0 and True for the PMF methods); ``converged`` says only
+        that the iteration converged, :attr:`validation` whether the model passes its tests.
     candidates : every structure fitted (for ``structure="search"``), the selected one
         included.  criterion : the selection criterion.  u, y : the record.
+    validation : :class:`~tuken.ident.Validation`, the residual tests (whiteness, independence
+        from the input, delay at the end of its grid).
 
     Examples
     --------
+    >>> import numpy as np
+    >>> from tuken.ident import identify, simulate
     >>> h = 0.05
     >>> u = np.sign(np.sin(0.5 * np.arange(400) * h))
     >>> res = identify(u, simulate([2.0], [1.0, 3.0, 2.0], h, u), h)
@@ -74,8 +83,11 @@ class Identification(ModelView):
     converged: bool
     u: np.ndarray = field(repr=False)
     y: np.ndarray = field(repr=False)
-    criterion: str = "yic"
+    criterion: str = DEFAULT_CRITERION
     candidates: tuple = field(default=(), repr=False)
+    aicc: float = float("nan")
+    bic: float = float("nan")
+    validation: object = field(default=None, repr=False)
 
     @property
     def model(self):
@@ -108,8 +120,28 @@ class Identification(ModelView):
         return (f"{self.structure} by {self.method}: num {f(self.num)}, den {f(self.den)}, "
                 f"delay {np.round(self.delay_s, 4)} s, fit {self.fit:.2f} %, YIC {self.yic:.3g}")
 
+    def residuals(self) -> np.ndarray:
+        """``y - yhat`` over the record."""
+        return self.y - self.simulate()
+
+    def summary(self) -> str:
+        """The model, its standard errors, the criteria and the residual tests, as text."""
+        lines = [self.describe()]
+        se = self.se
+        names = [f"a{i}" for i in range(1, self.den.size)] + [f"b{i}" for i in range(np.size(self.num))]
+        lines.append("  " + ", ".join(f"{k} = {v:.5g} +- {s:.2g}" for k, v, s in zip(names, self.theta, se)))
+        lines.append(f"  SSE {self.sse:.4g}, R2 {self.r2:.4f}, AIC {self.aic:.5g}, AICc {self.aicc:.5g}, "
+                     f"BIC {self.bic:.5g}, YIC {self.yic:.3g}; selected by {self.criterion!r}; "
+                     f"iteration {'converged' if self.converged else 'NOT converged'} ({self.iterations})")
+        if self.validation is not None:
+            lines.append("  " + self.validation.summary().replace("\n", "\n  "))
+        return "\n".join(lines)
+
     def __repr__(self) -> str:
-        return f"Identification({self.describe()})"
+        v = self.validation
+        tag = "" if v is None else (", validation passed" if v.passed else
+                                    f", VALIDATION FAILED: {'; '.join(v.notes[:1])}")
+        return f"Identification({self.describe()}{tag})"
 
 
 # ------------------------------------------------------------------ building blocks
@@ -148,14 +180,16 @@ def _pmf_ls(ymom, umoms, n, m, lam, estimator="ls", rows=None, p0=1e10):
     if estimator == "ls":
         theta = batch_least_squares(Phi if rows is None else Phi[rows], target if rows is None else target[rows])
     else:
-        est = UDRLS(Phi.shape[1], p0=p0)
         js = np.arange(n + 1, target.size) if rows is None else np.flatnonzero(rows)
-        for j in js[js >= n + 1]:
-            row = Phi[j]
-            if target[j] == 0.0 and not row.any():
-                continue
-            est.update(row, target[j])
-        theta = est.theta
+        theta = _kernels.ud_rls_rows(Phi, target, js[js >= n + 1], p0)     # compiled mirror, or None
+        if theta is None:
+            est = UDRLS(Phi.shape[1], p0=p0)
+            for j in js[js >= n + 1]:
+                row = Phi[j]
+                if target[j] == 0.0 and not row.any():
+                    continue
+                est.update(row, target[j])
+            theta = est.theta
     return np.r_[1.0, theta[:n]], theta[n:].reshape(len(umoms), m + 1)
 
 
@@ -233,6 +267,9 @@ class FitRules:
     srivc_tol : relative-change tolerance of SRIVC (:func:`tuken.ident.srivc`).
     srivc_if_better : keep an SRIVC iterate only if its SSE is below the PMF start's
         (the step front end) instead of whenever it is a stable model.
+    coarse_delays : search a delay grid of more than 40 delays coarse to fine (a grid of
+        step ``min(10, len/40)`` samples, then finer grids around the three best points, down
+        to one sample) instead of at every delay.
     step : None, or ``(t_step, amplitude)`` when the input is the step
         ``amplitude * 1(t - t_step)``: its Poisson moments and the model responses are then
         computed in closed form at any real delay (:func:`~tuken.ident.step_moments`,
@@ -252,9 +289,11 @@ class FitRules:
     srivc_tol: float = 1e-7
     srivc_if_better: bool = False
     step: tuple | None = None
+    coarse_delays: bool = False
 
 
-_GENERAL = FitRules()
+#: the rules of :func:`tuken.ident.identify`: a long delay grid is searched coarse to fine
+_GENERAL = FitRules(coarse_delays=True)
 
 
 def _input_moments(U, h, lam, n, delay, step=None):
@@ -276,19 +315,43 @@ def _model_sse(num, den, h, U, y, delay, ewin=None, step=None):
     return float(r @ r)
 
 
-def _grid_search(U, y, h, nm, lam, delays, n_grid=12, estimator="ls", rows=None, ewin=None, step=None):
+def _grid_search(U, y, h, nm, lam, delays, n_grid=12, estimator="ls", rows=None, ewin=None, step=None,
+                 coarse=False):
     """Best (lam, delay, den, num, sse, sses) of the PMF fit over the lam and integer-delay
-    grids (``sses``: the SSE at every delay of the grid, at the best lam).
+    grids (``sses``: the SSE at every delay of the grid, at the best lam; inf where not tried).
 
     Two stages (cost): every lam on a coarse delay grid (about 15 delays), then every delay
-    at the best lam."""
+    at the best lam (``coarse=True`` and more than 40 delays: coarse to fine, see
+    :class:`FitRules`)."""
     lams = list(_lam_grid(y.size, h, n_grid)) if lam is None else [lam]
     delays = list(delays)
     if len(lams) > 1 and len(delays) > 20:
-        coarse = delays[:: int(np.ceil(len(delays) / 15))]
-        lm = _grid(U, y, h, nm, lams, coarse, estimator, rows, ewin, step)[0]
-        return _grid(U, y, h, nm, [lm], delays, estimator, rows, ewin, step)
-    return _grid(U, y, h, nm, lams, delays, estimator, rows, ewin, step)
+        coarse_d = delays[:: int(np.ceil(len(delays) / 15))]
+        lm = _grid(U, y, h, nm, lams, coarse_d, estimator, rows, ewin, step)[0]
+        lams = [lm]
+    if not coarse or len(delays) <= 40:
+        return _grid(U, y, h, nm, lams, delays, estimator, rows, ewin, step)
+    n = len(delays)
+    sses = np.full(n, np.inf)
+    done = np.zeros(n, bool)
+    best = None
+    stride = int(max(1, min(10, n // 40)))
+    idx = set(range(0, n, stride)) | {n - 1}
+    while True:
+        todo = sorted(i for i in idx if not done[i])
+        if todo:
+            r = _grid(U, y, h, nm, lams, [delays[i] for i in todo], estimator, rows, ewin, step)
+            sses[todo] = r[5]
+            done[todo] = True
+            if best is None or r[4] < best[4]:
+                best = r
+        if stride == 1:
+            break
+        top = np.argsort(sses)[:3]
+        new = max(1, stride // 4)
+        idx = {j for i in top for j in range(max(0, i - stride), min(n, i + stride + 1), new)}
+        stride = new
+    return best[:5] + (sses,)
 
 
 def _grid(U, y, h, nm, lams, delays, estimator, rows=None, ewin=None, step=None):
@@ -332,6 +395,14 @@ def _sensitivity_P(num, den, h, U, y, delay, sse, ewin=None):
         return np.full((theta.size, theta.size), np.nan)
 
 
+def _info_criteria(N, sse, p):
+    """(AICc, BIC) of a model with ``p`` parameters and SSE ``sse`` over N samples:
+    AICc = AIC + 2 p (p + 1) / (N - p - 1), BIC = N ln(SSE/N) + p ln N."""
+    ll = N * np.log(max(sse, 1e-300) / N)
+    aicc = ll + 2 * p + 2 * p * (p + 1) / max(N - p - 1, 1)
+    return float(aicc), float(ll + p * np.log(N))
+
+
 def _measures(y, sse, theta, P, n_delay, ewin=None):
     """(fit %, r2, AIC, YIC, F) of a model with SSE ``sse`` over the samples ``ewin`` of y."""
     if ewin is not None:
@@ -364,7 +435,9 @@ def _result(U, y, h, nm, method, den, num, delay, sse, lam, its, conv, P=None, n
     num = np.atleast_2d(num)
     theta = np.r_[den[1:], np.ravel(num)]
     fit, r2, aic, yic, F = _measures(y, sse, theta, P, n_delay, ewin)
-    return dict(structure=nm, method=method, den=np.asarray(den, float),
+    n_win = y.size if ewin is None else int(np.sum(ewin))
+    aicc, bic = _info_criteria(n_win, sse, theta.size + n_delay)
+    return dict(aicc=aicc, bic=bic, structure=nm, method=method, den=np.asarray(den, float),
                 num=np.asarray(num[0] if U.shape[1] == 1 else num, float), delay_s=delay, h=h, lam=float(lam),
                 P=P, sse=float(sse), fit=fit, r2=r2, aic=aic, yic=yic, F=F, iterations=int(its),
                 converged=bool(conv))

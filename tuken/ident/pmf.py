@@ -33,7 +33,6 @@ Table 4.1 (derivative identities) is :func:`derivative_moment`.
 """
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 from math import comb, factorial
 
@@ -42,6 +41,7 @@ import scipy.linalg
 import scipy.signal
 import scipy.special
 
+from . import _kernels
 from ._checks import finite_array
 
 __all__ = [
@@ -68,6 +68,9 @@ def _check_common(h, lam, order, hold):
         raise ValueError(f"hold must be one of {_HOLDS}, got {hold!r}")
 
 
+_HOLD: dict = {}
+
+
 def _chain_ss(lam: float, order: int):
     """State space of the chain: x0' = -lam x0 + u, xk' = -lam xk + x(k-1)."""
     n = order + 1
@@ -87,14 +90,6 @@ def _hold_matrices(A, B, h):
     M[n:n + m, n + m:] = np.eye(m)
     E = scipy.linalg.expm(M)
     return E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
-
-
-@functools.lru_cache(maxsize=64)
-def _chain_hold(lam: float, order: int, h: float):
-    """:func:`_hold_matrices` of the chain :func:`_chain_ss` (cached: the one-shot search
-    filters some 400 records with the same bank)."""
-    A, B = _chain_ss(lam, order)
-    return _hold_matrices(A, B, h)
 
 
 def _step_and_ramp(t, lam, m):
@@ -178,7 +173,15 @@ class PoissonFilterBank:
         (k+1)-fold pole near z = 1 (about 1e-6 relative for k = 3 at h = 0.02).
         """
         x = np.concatenate([[0.0], np.asarray(x, dtype=float).ravel()])  # zero before sample 0
-        Phi, G1, G2 = _chain_hold(float(self.lam), int(self.order), float(self.h))
+        key = (self.lam, self.order, self.h)
+        if key not in _HOLD:                       # the chain's matrices, once per (lam, order, h)
+            if len(_HOLD) > 256:
+                _HOLD.clear()
+            _HOLD[key] = _hold_matrices(*_chain_ss(self.lam, self.order), self.h)
+        Phi, G1, G2 = _HOLD[key]
+        fast = _kernels.chain_filter(x, Phi, G1, G2, self.order, self.hold)      # compiled mirror, or None
+        if fast is not None:
+            return fast[:, 1:]
         p = Phi[0, 0]
         xn = np.concatenate([x[1:], [0.0]])
         out = np.empty((self.order + 1, x.size))
