@@ -133,8 +133,6 @@ class Scorecard:
             lines.append("| " + " | ".join(str(c) for c in row) + " |")
         for name, c in self.totals().items():
             lines.append(f"| **{name}** | | " + " | ".join(f"**{c[s]}**" for s in STATUSES) + " |")
-        lines.append(f"\nCalibration failures (targets the cells miss, among the rows by construction): "
-                     f"{len(self.calibration_failures().rows)}")
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -148,13 +146,6 @@ class Scorecard:
     def not_reproduced(self) -> ComparisonTable:
         rows = [r for r in self.counted_rows() if r.status not in ("reproduced", "by construction")]
         return ComparisonTable("Items not (fully) reproduced", tuple(rows))
-
-    def calibration_failures(self) -> ComparisonTable:
-        """Calibration rows whose target the cell misses (by construction, but failed)."""
-        return ComparisonTable("Calibration targets the cells miss (calibration failures)",
-                               tuple(r for r in self.all_rows()
-                                     if r.by_construction and r.reason.startswith("by construction")
-                                     and "calibration failure" in r.reason))
 
     def by_construction(self) -> ComparisonTable:
         return ComparisonTable("Items true by construction (not counted as reproduced)",

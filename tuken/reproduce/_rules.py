@@ -22,7 +22,7 @@ BY_CONSTRUCTION = {
     "calibration-idle": {None: ("", "the shipped cell is calibrated to the second-order idle models of "
                                     "Tables 6.1/6.3: its identified models match them by calibration")},
     "calibration-fingerprint": {None: ("cell", "the cells are calibrated to the engine's identification "
-                                               "fingerprint (a missed item is a calibration failure)")},
+                                               "fingerprint (Tables 6.1-6.4, B.1-B.2, 6.8-6.9)")},
     "calibration-prefilter-6.5": {6: ("static gain", "the cell's speed-torque gain is calibrated to Eq 6.24")},
     "calibration-speed-bands": {5: ("static gain", "the cell's band gains are calibrated to Table 6.11")},
     "ch3-listing-constants": {0: ("inertia coefficient", "the simulated cell is built with J = coefficient*60/pi, "

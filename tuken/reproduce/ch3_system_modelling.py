@@ -482,10 +482,12 @@ def calibration_fingerprint() -> ComparisonTable:
     for cell in ("physical", "identified"):
         fp = fingerprint(cell)
         for it in fp.items:
-            verdict = "calibration target met" if it.passed else "calibration failure: target missed"
+            # the item's own verdict is the row's status; a missed target then becomes a calibration
+            # failure (tuken.reproduce._rules.classify), a met one a row by construction
             rows.append(Comparison(it.source, f"{cell} cell, {it.name} (target {it.target})", float(it.reference),
                                    float(it.value), kind="cell",
-                                   reason=f"{verdict}; achieved {it.achieved}; {it.rule}"))
+                                   fixed_status="reproduced" if it.passed else "not reproduced",
+                                   reason=f"achieved {it.achieved}; {it.rule}"))
     return ComparisonTable("Calibration: the engine's identification fingerprint on both cells (pmf-1991)",
                            tuple(rows),
                            note="20 idle IDENT records per path and cell (seeds 0-19) and one per speed band, "
