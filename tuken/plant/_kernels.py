@@ -405,7 +405,13 @@ def supported(plant) -> bool:
     """
     from .engine import EngineDynoPlant
     from .identified import IdentifiedPlant
-    return AVAILABLE and type(plant) in (EngineDynoPlant, IdentifiedPlant)
+    if not (AVAILABLE and type(plant) in (EngineDynoPlant, IdentifiedPlant)):
+        return False
+    # not mirrored (yet): the frozen cell's converter-input noise and load-dependent boost lag;
+    # such a plant is stepped by the Python reference
+    if getattr(plant.params, "adc_noise_ftlb", 0.0) or getattr(plant.combustion, "inv_qb", 0.0):
+        return False
+    return True
 
 
 def _constants(plant) -> tuple:
