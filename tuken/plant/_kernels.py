@@ -417,10 +417,6 @@ def supported(plant) -> bool:
     from .identified import IdentifiedPlant
     if not (AVAILABLE and type(plant) in (EngineDynoPlant, IdentifiedPlant)):
         return False
-    # not mirrored (yet): the frozen cell's converter-input noise and load-dependent boost lag;
-    # such a plant is stepped by the Python reference
-    if getattr(plant.params, "adc_noise_ftlb", 0.0) or getattr(plant.combustion, "inv_qb", 0.0):
-        return False
     return True
 
 
