@@ -71,7 +71,7 @@ EXPECTED = {
         'speed-torque static gain b/a_2 (printed: from a_1, a_2, b)': B,
         'speed-torque damping a_1/(2 sqrt a_2) (printed: from a_1, a_2, b)': N,
         'speed-torque natural frequency sqrt(a_2) (printed: from a_1, a_2, b)': N,
-        'speed-torque SSE of model 2': N,
+        'speed-torque SSE of model 2': B,
     },
     'calibration-one-shot-campaign': {
         'one-shot tests selecting a second-order throttle model (of 10)': N,
@@ -81,11 +81,11 @@ EXPECTED = {
     'calibration-prefilter-6.5': {
         'throttle-torque damping (printed: from the coefficients)': N,
         'throttle-torque natural frequency rad/s (printed: from the coefficients)': N,
-        'throttle-torque static gain (printed: from the coefficients)': N,
+        'throttle-torque static gain (printed: from the coefficients)': I,
         'throttle-torque zero of B(s) (printed: from the coefficients)': N,
         'speed-torque damping (printed: from the coefficients)': N,
         'speed-torque natural frequency rad/s (printed: from the coefficients)': N,
-        'speed-torque static gain (printed: from the coefficients)': N,
+        'speed-torque static gain (printed: from the coefficients)': B,
         'speed-torque zero of B(s) (printed: from the coefficients)': N,
     },
     'calibration-speed-bands': {
