@@ -124,3 +124,87 @@ def test_file_size_limit_in_a_subprocess(tmp_path):
     assert trips and trips[0]["kind"] == "RecordTrip"
     assert [r for r in rows if r.get("event") == "safe_state"][-1]["verified"]
     assert os.path.getsize(d / "journal.jsonl") <= limit
+
+
+@pytest.fixture
+def denied_out(monkeypatch):
+    """``--out`` made unwritable mid-run, as ``chmod a-w`` does for root's non-root twin: from
+    the moment ``DENY["dir"]`` is set, no new file or directory can be made in it and nothing
+    can be renamed into it (``EACCES``); the files the run already holds open (the journal,
+    ``seconds.csv``, the reserved stop record) keep working, as they do after a ``chmod``."""
+    DENY = {"dir": None}
+
+    def inside(p):
+        if DENY["dir"] is None or not isinstance(p, (str, bytes, os.PathLike)):
+            return False
+        p = os.path.abspath(os.fsdecode(p))
+        return p == DENY["dir"] or p.startswith(DENY["dir"] + os.sep)
+
+    def denied(p):
+        return PermissionError(errno.EACCES, "Permission denied", os.fsdecode(p))
+
+    real_open, real_os_open, real_mkdir, real_replace, real_rename = (builtins.open, os.open, os.mkdir,
+                                                                      os.replace, os.rename)
+
+    def open_(file, mode="r", *a, **k):
+        if any(c in mode for c in "wax+") and inside(file):
+            raise denied(file)
+        return real_open(file, mode, *a, **k)
+
+    def os_open(path, flags, *a, **k):
+        if flags & (os.O_WRONLY | os.O_RDWR | os.O_CREAT) and inside(path):
+            raise denied(path)
+        return real_os_open(path, flags, *a, **k)
+
+    def mkdir(path, *a, **k):
+        if inside(path):
+            raise denied(path)
+        return real_mkdir(path, *a, **k)
+
+    def replace(src, dst, *a, **k):
+        if inside(dst):
+            raise denied(dst)
+        return real_replace(src, dst, *a, **k)
+
+    def rename(src, dst, *a, **k):
+        if inside(dst):
+            raise denied(dst)
+        return real_rename(src, dst, *a, **k)
+    for mod, name, fn in ((builtins, "open", open_), (os, "open", os_open), (os, "mkdir", mkdir),
+                          (os, "replace", replace), (os, "rename", rename)):
+        monkeypatch.setattr(mod, name, fn)
+    return DENY
+
+
+def test_out_made_unwritable_mid_run_is_not_left_running(tmp_path, denied_out, monkeypatch, capsys):
+    d = tmp_path / "run"
+    real = jmod.RunRecord.second
+
+    def second(self, j, *a, **k):
+        if j == 10:                                   # ten seconds into the cycle
+            denied_out["dir"] = os.path.abspath(d)
+        return real(self, j, *a, **k)
+    monkeypatch.setattr(jmod.RunRecord, "second", second)
+    code, out = _run(d, capsys)
+    assert denied_out["dir"] is not None, "the directory was never made unwritable"
+    assert code == 3
+    # one line names every file that is not in place and why
+    lines = [ln for ln in out.splitlines() if "NOT complete" in ln]
+    assert len(lines) == 1 and str(d) in lines[0]
+    for n in ("run.csv", "control.csv", "run.json", "run.png"):
+        assert f"{n}: Permission denied" in lines[0], lines[0]
+    st = json.loads((d / "status.json").read_text())
+    assert st["state"] == "running"                    # status.json itself could not be replaced ...
+    rec = read_run_record(d)                            # ... the stop record holds the final status
+    assert rec["state"] == "stopped" and "outputs not written" in rec["reason"]
+    assert "Permission denied" in rec["reason"]
+    assert {m.split(":")[0] for m in rec["missing"]} >= {"run.csv", "control.csv", "run.json", "run.png",
+                                                          "status.json"}
+    assert all("Permission denied" in m for m in rec["missing"]), rec["missing"]
+    assert rec["status"]["exit_code"] == 3 and rec["status"]["verdict"] in ("VALID", "INVALID")
+    # what the run already held open is complete: every sample, every second of the cycle
+    assert rec["n_seconds"] >= 40
+    ns = [r["n"] for r in read_journal(d / "journal.jsonl") if r["k"] == "s"]
+    assert ns == list(range(len(ns))) and len(ns) == rec["n_samples"] > 1000
+    assert not any((d / n).exists() for n in ("run.csv", "control.csv", "run.json", "run.png"))
+    assert not [p for p in os.listdir(d) if p.startswith(".outputs-") or p.endswith(".tmp")]
