@@ -79,3 +79,27 @@ def _mark(items):
 
 def pytest_collection_modifyitems(config, items):
     _mark(items)
+
+
+@pytest.fixture(scope="session")
+def _prepared_one_shot():
+    """The robust one-shot strategy prepared once (step tests, identification, design) on the
+    emulated cell of the fault tests (seed 1, 0.3-s echo timeout)."""
+    from tuken.hardware import emulated_test_cell
+    from tuken.strategies import make_strategy
+    strat = make_strategy("one-shot", config="robust")
+    with emulated_test_cell(seed=1, timeout=0.3) as cell:
+        cell.startup()
+        strat.prepare(cell)
+    assert strat.design is not None
+    strat.prepared = True      # (OneShot.prepare does not set it: its line sits after a return)
+    return strat
+
+
+@pytest.fixture
+def prepared_one_shot(_prepared_one_shot):
+    """A fresh copy of :func:`_prepared_one_shot` for a fault test whose fault comes after the
+    preparation: the run goes from start-up straight into the cycle (``run_cycle`` uses a
+    prepared strategy as it is)."""
+    import copy
+    return copy.deepcopy(_prepared_one_shot)

@@ -38,10 +38,18 @@ def _poll(cond, timeout_s, what):
 
 @pytest.mark.parametrize("sig", ["KILL", "STOP"])
 @pytest.mark.parametrize("phase", ["step tests", "mid-cycle", "safe stop"])
-def test_drive_killed_or_stopped_ends_with_the_fuel_cut_verified(tmp_path, sig, phase):
+def test_drive_killed_or_stopped_ends_with_the_fuel_cut_verified(tmp_path, sig, phase, request, monkeypatch):
+    from tuken.hardware.safe_state import SafeState
+    # the drive is dead or stopped: there is no actuator-side watchdog for the safe stop to wait for
+    monkeypatch.setattr(SafeState, "SAFE_STOP_MIN_WALL_S", 0.2)
+    # and the rack stays open: watch it for 30 s of cell time, not 120 s (the fuel cut comes at
+    # once on the failed line, its verification within FUEL_CUT_VERIFY_S = 10 s)
+    monkeypatch.setattr(SafeState, "SAFE_STOP_TIMEOUT_S", 30.0)
+    # after the preparation: a prepared strategy, the cycle follows the start-up
+    strategy = "one-shot" if phase == "step tests" else request.getfixturevalue("prepared_one_shot")
     cell = drive_test_cell(tmp_path / "drive.jsonl", seed=1, timeout=0.3, journal=tmp_path / "j.jsonl")
     proc = cell.emulator.proc
-    ev, ti, ss, rd = cell._event, cell.to_idle, cell.safe_stop, cell.read
+    ev, ti, ss, rd, su = cell._event, cell.to_idle, cell.safe_stop, cell.read, cell.startup
     state = {"k": None, "done": False}
 
     def fire():
@@ -59,6 +67,12 @@ def test_drive_killed_or_stopped_ends_with_the_fuel_cut_verified(tmp_path, sig, 
         state["k"] = 0
         return m
 
+    def startup(*a, **k):
+        m = su(*a, **k)
+        if phase != "step tests":
+            state["k"] = 0
+        return m
+
     def read():
         if state["k"] is not None:
             state["k"] += 1
@@ -73,9 +87,10 @@ def test_drive_killed_or_stopped_ends_with_the_fuel_cut_verified(tmp_path, sig, 
             fire()
         return ss(*a, **k)
 
-    cell._event, cell.to_idle, cell.safe_stop, cell.read = event, to_idle, safe_stop, read
+    cell._event, cell.to_idle, cell.safe_stop, cell.read, cell.startup = event, to_idle, safe_stop, read, startup
     try:
-        run = run_cycle("one-shot", cell=cell, cycle=SHORT, progress=False, strategy_options={"config": "robust"})
+        run = run_cycle(strategy, cell=cell, cycle=SHORT, progress=False,
+                        strategy_options={"config": "robust"} if phase == "step tests" else None)
     finally:
         if sig == "STOP":
             os.kill(proc.pid, signal.SIGKILL)

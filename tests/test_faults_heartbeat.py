@@ -34,9 +34,14 @@ def _verified(cell):
     return ss
 
 
+#: phases after the preparation: the run gets a prepared strategy and goes from start-up
+#: straight into the cycle (the preparation is not what these cases test)
+CYCLE_PHASES = ("first second", "last second", "safe stop")
+
+
 def _hooked_cell(tmp_path, phase):
     cell = emulated_test_cell(seed=1, timeout=0.3, journal=tmp_path / "j.jsonl")
-    ev, st, ti, ss, rd = cell._event, cell.step_tests, cell.to_idle, cell.safe_stop, cell.read
+    ev, st, ti, ss, rd, su = cell._event, cell.step_tests, cell.to_idle, cell.safe_stop, cell.read, cell.startup
     state = {"k": None, "done": False}
 
     def fire():
@@ -61,6 +66,13 @@ def _hooked_cell(tmp_path, phase):
         state["t0"] = cell.time_s
         return m
 
+    def startup(*a, **k):
+        m = su(*a, **k)
+        if phase in CYCLE_PHASES:     # a prepared strategy: the cycle follows the start-up
+            state["k"] = 0
+            state["t0"] = cell.time_s
+        return m
+
     def read():
         if state["k"] is not None:
             state["k"] += 1
@@ -77,17 +89,19 @@ def _hooked_cell(tmp_path, phase):
             fire()
         return ss(*a, **k)
 
-    cell._event, cell.step_tests, cell.to_idle, cell.safe_stop, cell.read = event, step_tests, to_idle, \
-        safe_stop, read
+    cell._event, cell.step_tests, cell.to_idle, cell.safe_stop, cell.read, cell.startup = \
+        event, step_tests, to_idle, safe_stop, read, startup
     return cell, state
 
 
 @pytest.mark.parametrize("phase", ["start-up", "step tests", "design", "first second", "last second",
                                    "safe stop"])
-def test_host_port_closed_in_every_phase_ends_with_the_fuel_cut_verified(tmp_path, phase):
+def test_host_port_closed_in_every_phase_ends_with_the_fuel_cut_verified(tmp_path, phase, request):
+    strategy = request.getfixturevalue("prepared_one_shot") if phase in CYCLE_PHASES else "one-shot"
     cell, state = _hooked_cell(tmp_path, phase)
     try:
-        run = run_cycle("one-shot", cell=cell, cycle=SHORT, progress=False, strategy_options={"config": "robust"})
+        run = run_cycle(strategy, cell=cell, cycle=SHORT, progress=False,
+                        strategy_options=None if phase in CYCLE_PHASES else {"config": "robust"})
     finally:
         cell.close()
     assert state["done"], f"the fault was never injected in phase {phase}"

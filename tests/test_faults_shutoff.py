@@ -13,6 +13,10 @@ import pytest
 from tuken.hardware import ActuatorTrip, SimulatedTestCell, read_journal, read_run_record
 from tuken.hardware.safety import SafetyLimits
 
+#: cell time the safe stop watches a rack that stays open (the default is 120 s): enough for the
+#: fuel cut (at most RACK_NOT_CLOSING_S after the trip) and its verification (FUEL_CUT_VERIFY_S)
+CUT_VERIFY_WINDOW_S = 30.0
+
 
 def _stuck_trip(tmp_path, fault=None, shutoff=True):
     kw = {} if shutoff else {"shutoff": None}
@@ -37,6 +41,7 @@ def _stuck_trip(tmp_path, fault=None, shutoff=True):
 def test_stuck_carriage_is_stopped_by_the_fuel_shutoff(tmp_path, monkeypatch):
     from tuken.hardware.safe_state import SafeState
     monkeypatch.setattr(SafeState, "SAFE_STOP_MIN_WALL_S", 0.2)     # no actuator watchdog to wait for
+    monkeypatch.setattr(SafeState, "SAFE_STOP_TIMEOUT_S", CUT_VERIFY_WINDOW_S)
     cell, rows = _stuck_trip(tmp_path)
     ss = cell.safe_state
     assert not ss["rack_closed"] and ss["rack_position_v"] < 4.0      # the rack is still open
@@ -58,6 +63,7 @@ def test_stuck_carriage_is_stopped_by_the_fuel_shutoff(tmp_path, monkeypatch):
 def test_a_shutoff_that_fails_is_reported_not_verified(tmp_path, monkeypatch, fault, note):
     from tuken.hardware.safe_state import SafeState
     monkeypatch.setattr(SafeState, "SAFE_STOP_MIN_WALL_S", 0.2)     # no actuator watchdog to wait for
+    monkeypatch.setattr(SafeState, "SAFE_STOP_TIMEOUT_S", CUT_VERIFY_WINDOW_S)
     cell, rows = _stuck_trip(tmp_path, fault=fault, shutoff=fault is not None)
     ss = cell.safe_state
     assert not ss["verified"] and not ss["fuel_cut_verified"] and not ss["rack_closed"]
@@ -70,6 +76,9 @@ def test_a_shutoff_that_fails_is_reported_not_verified(tmp_path, monkeypatch, fa
 def test_cli_exit_4_when_the_cell_is_not_verified_safe(tmp_path, monkeypatch, capsys):
     import tuken.run as run_mod
     from tuken.__main__ import main
+    from tuken.hardware.safe_state import SafeState
+    monkeypatch.setattr(SafeState, "SAFE_STOP_MIN_WALL_S", 0.2)     # no actuator watchdog to wait for
+    monkeypatch.setattr(SafeState, "SAFE_STOP_TIMEOUT_S", CUT_VERIFY_WINDOW_S)
 
     def jammed_cell(seed=0, **opts):
         cell = SimulatedTestCell(seed=seed, **opts)

@@ -54,8 +54,11 @@ class SafeState:
     #: keep reading the rack position for at least this wall time (s) before giving up:
     #: an actuator-side watchdog (``ActuatorEmulator.watchdog_s``, 2 s) may still close it
     SAFE_STOP_MIN_WALL_S = 3.0
+    #: cell time (s) the safe stop watches the rack for a close when ``timeout_s`` is not given
+    #: (the loop goes on after a verified fuel cut: the drive's own watchdog may still close it)
+    SAFE_STOP_TIMEOUT_S = 120.0
 
-    def safe_stop(self, reason: str, exc_class=SafetyStop, raise_: bool = True, timeout_s: float = 120.0):
+    def safe_stop(self, reason: str, exc_class=SafetyStop, raise_: bool = True, timeout_s: float | None = None):
         """Stop the actuator, close the rack, stop the dynamometer; record ``reason``.
 
         Every step is sent whatever the previous one did: ``@`` (stop) and ``M-5`` (slew
@@ -79,8 +82,8 @@ class SafeState:
             The kind of trip.
         raise_ : bool
             Raise ``exc_class(reason)`` at the end (first trip only).
-        timeout_s : float
-            Cell time allowed for closing the rack (s).
+        timeout_s : float, optional
+            Cell time allowed for closing the rack (s); default :attr:`SAFE_STOP_TIMEOUT_S`.
 
         Raises
         ------
@@ -90,6 +93,8 @@ class SafeState:
         if self._in_safe_stop:
             return
         self._in_safe_stop = True
+        if timeout_s is None:
+            timeout_s = self.SAFE_STOP_TIMEOUT_S
         first = self.tripped is None
         if first:
             self.tripped = reason
