@@ -48,19 +48,35 @@ def _start(d):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("sig", ["TERM", "KILL"])
-def test_killed_run_leaves_rack_closed_and_a_readable_partial_run(tmp_path, sig):
-    d = tmp_path / "run"
-    proc = _start(d)
+def test_killed_runs_leave_rack_closed_and_a_readable_partial_run(tmp_path):
+    # the SIGTERM and the SIGKILL run go at once (each spends its time importing, paced by its
+    # clock or waiting on its drive, not computing): each gets its signal after its own fifth
+    # per-second record
+    procs = {sig: (tmp_path / sig, _start(tmp_path / sig)) for sig in ("TERM", "KILL")}
     try:
-        _poll(lambda: _n_seconds(d) >= 5 or proc.poll() is not None, 600, "five per-second records")
-        assert proc.poll() is None, proc.communicate()[1].decode()[-2000:]
-        os.kill(proc.pid, getattr(signal, "SIG" + sig))
-        proc.wait(timeout=300)
+        left = set(procs)
+        t_end = time.monotonic() + 600
+        while left and time.monotonic() < t_end:
+            for sig in sorted(left):
+                d, proc = procs[sig]
+                assert proc.poll() is None, proc.communicate()[1].decode()[-2000:]
+                if _n_seconds(d) >= 5:
+                    os.kill(proc.pid, getattr(signal, "SIG" + sig))
+                    left.discard(sig)
+            time.sleep(0.2)
+        assert not left, f"timed out after 600 s waiting for five per-second records of {sorted(left)}"
+        for _, proc in procs.values():
+            proc.wait(timeout=300)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        for _, proc in procs.values():
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    for sig, (d, proc) in procs.items():
+        _check(sig, d, proc)
+
+
+def _check(sig, d, proc):
     rec = read_run_record(d)
     assert rec["n_seconds"] >= 5 and rec["n_samples"] > 1000
     secs = rec["seconds"]
