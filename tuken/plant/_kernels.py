@@ -415,7 +415,9 @@ def supported(plant) -> bool:
     """
     from .engine import EngineDynoPlant
     from .identified import IdentifiedPlant
-    return AVAILABLE and type(plant) in (EngineDynoPlant, IdentifiedPlant)
+    if not (AVAILABLE and type(plant) in (EngineDynoPlant, IdentifiedPlant)):
+        return False
+    return True
 
 
 def _constants(plant) -> tuple:
