@@ -302,6 +302,7 @@ class OneShot(_FixedRSTStrategy):
         self.info = {"config": self.config.as_run(tau=self.tau, models=self.models, observer=self.observer,
                                                   estimator=self.method, ident_options=self.ident_options),
                      "estimator": self.method, "design": self.design.summary()}
+        self.prepared = True
 
     def configuration(self) -> dict:
         """The named configuration as this strategy runs it (see :meth:`Strategy.configuration`).
@@ -314,4 +315,3 @@ class OneShot(_FixedRSTStrategy):
                                   estimator=self.method, ident_options=self.ident_options)
         d["procedure"] = "PROGRAM ONESHOT (IDENT, parest, design, the cycle)"
         return d
-        self.prepared = True
