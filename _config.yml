@@ -15,6 +15,14 @@ execute:
 bibtex_bibfiles:
   - references.bib
 
+# Where the source lives: set url (and branch) and every page shows a link to it in its header
+# (tools/myst_eval_cache.py turns the repository button on when url is set; Jupyter Book itself
+# refuses a button without a url).
+repository:
+  url: ""
+  branch: main
+  path_to_book: ""
+
 html:
   use_repository_button: false
   use_issues_button: false
@@ -23,6 +31,10 @@ html:
 sphinx:
   extra_extensions:
     - sphinx-mathjax-offline
+  # MyST {eval} inline expressions rendered from the shared execution cache (the numbers read the
+  # same as in JupyterLab with jupyterlab-myst), and the repository button shown only when set
+  local_extensions:
+    myst_eval_cache: tools
   config:
     nb_ipywidgets_js: {}
     html_show_copyright: false

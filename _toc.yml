@@ -6,6 +6,7 @@ parts:
       - file: book/ch1_2_introduction
       - file: notebooks/ch3_system_modelling
       - file: notebooks/ch4_parameter_estimation
+      - file: notebooks/ch4_positivity_rule
       - file: notebooks/ch5_1_epa_cycle
       - file: notebooks/ch5_controller_design
       - file: notebooks/ch6_1_self_tuning
@@ -20,7 +21,19 @@ parts:
   - caption: Reproduction
     chapters:
       - file: notebooks/scorecard
+        sections:
+          - file: notebooks/scorecard_rules
+          - file: notebooks/scorecard_open
+          - file: notebooks/scorecard_ch3_ch5
+          - file: notebooks/scorecard_ch6
       - file: notebooks/errata
+        sections:
+          - file: notebooks/errata_ch3
+          - file: notebooks/errata_ch4
+          - file: notebooks/errata_ch5
+          - file: notebooks/errata_ch6_designs
+          - file: notebooks/errata_ch6_results
+          - file: notebooks/errata_appendices
   - caption: Toolkit
     chapters:
       - file: notebooks/toolkit_own_data

@@ -8,6 +8,10 @@ input; measurement noise and the converter are left out (``noise=False`` in the
 discrete model for the comparison).  Also: per-call cost of ``TestCell.read`` and a
 5 Hz control loop reading the cell 10 times per period (ENGINE's pattern).
 
+Issue 26: the compiled stepping (``tuken.plant._kernels.advance_until``) against the Python
+blocks (``plant.step``) on both cells, 1199 s advanced in steps of 1 to 10 periods (the read
+pattern of the control loops), with the load average.
+
 Run: ``.venv/bin/python benchmarks/bench_plant.py [--quick]``.
 """
 from __future__ import annotations
@@ -99,8 +103,41 @@ def read_overhead(n=20000):
     return per_read, loop
 
 
+def compiled_vs_reference():
+    import os
+
+    from tuken.plant import _kernels
+    from tuken.plant.identified import IdentifiedPlant
+    print(f"compiled plant stepping vs the Python blocks (load average {os.getloadavg()[0]:.2f}):")
+    for cls in (EngineDynoPlant, IdentifiedPlant):
+        out = {}
+        for fast in (False, True):
+            if fast:                                     # load the compiled code on another plant
+                w = cls(seed=0)
+                _kernels.advance_until(w, w.t + 0.1)
+            p = cls(seed=0)
+            p.trim(1200, 0.0)
+            cmd = np.random.default_rng(0).integers(-20, 20, 20000)
+            t0 = time.perf_counter()
+            k = 0
+            while p.t < 1199.0:
+                p.command_steps(int(cmd[k % cmd.size]))
+                target = p.t + 0.02 * (1 + k % 10) - 1e-9
+                if fast:
+                    _kernels.advance_until(p, target)
+                else:
+                    while p.t < target:
+                        p.step()
+                k += 1
+            out[fast] = (time.perf_counter() - t0, p.counts, p.dyno.w)
+        (tr, cr, wr), (tf, cf, wf) = out[False], out[True]
+        print(f"  {cls.__name__:<16} 1199 s, {k} advances: reference {tr:.3f} s, compiled {tf:.3f} s "
+              f"({tr / tf:.0f}x); same end state: {cr == cf and wr == wf}")
+
+
 def main(argv=None):
     quick = "--quick" in (argv or sys.argv[1:])
+    compiled_vs_reference()
     cmd, ref = inputs()
     td, rd = discrete(cmd, ref)
     print(f"discrete 50 Hz plant, 1199 s open loop (noise, converter): {td:.3f} s  (target < 2 s)")

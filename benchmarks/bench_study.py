@@ -8,6 +8,10 @@ The study: strategies one-shot and fixed, gain 0.85 / 1.15 x delay 0.3 / 0.4 s, 
 cycles, seeds 0.. so that there are --cycles cycles in all (default 40).  Set
 OPENBLAS_NUM_THREADS=1 (Dask's worker processes do so themselves): a multi-threaded BLAS in
 every worker of a busy machine costs more than the cycles.
+
+Issue 26: every configuration runs on the reference path (``TUKEN_REFERENCE=1``, inherited by
+the worker processes) and on the fast path (the compiled kernels), side by side, with the
+cycles per second; ``--paths fast`` runs the fast path only.
 """
 from __future__ import annotations
 
@@ -24,6 +28,7 @@ def main():
     ap.add_argument("--project", type=int, default=5000, help="cycles of the projected study")
     ap.add_argument("--cores", type=int, default=32, help="cores of the projected cluster")
     ap.add_argument("--skip", default="", help="comma-separated configurations to skip (1,2,dask)")
+    ap.add_argument("--paths", default="ref,fast", help="ref,fast (side by side) or one of them")
     args = ap.parse_args()
     from tuken.study import study
 
@@ -40,14 +45,22 @@ def main():
 
     def run(label, **kw):
         nonlocal ref
-        t0 = time.perf_counter()
-        res = study(strategies, vary=vary, seeds=seeds, progress=False, **kw)
-        wall = time.perf_counter() - t0
-        rows = [(r["strategy"], r["gain"], r["delay"], r["seed"], r["verdict"], r["torque_m"]) for r in res.rows]
-        same = "reference" if ref is None else ("identical rows" if rows == ref else "ROWS DIFFER")
-        ref = ref or rows
-        results[label] = wall
-        print(f"{label:<28}{wall:9.1f} s   {wall / n:6.2f} s/cycle   load {os.getloadavg()[0]:5.2f}   {same}")
+        for path in args.paths.split(","):
+            if path == "ref":
+                os.environ["TUKEN_REFERENCE"] = "1"
+            try:
+                t0 = time.perf_counter()
+                res = study(strategies, vary=vary, seeds=seeds, progress=False, **kw)
+                wall = time.perf_counter() - t0
+            finally:
+                os.environ.pop("TUKEN_REFERENCE", None)
+            rows = sorted((r["strategy"], r["gain"], r["delay"], r["seed"], r["verdict"], r["torque_m"])
+                          for r in res.rows)       # rows stream in as they finish: compare them sorted
+            same = "reference" if ref is None else ("identical rows" if rows == ref else "ROWS DIFFER")
+            ref = ref or rows
+            results[label] = wall
+            print(f"{label + ' ' + path:<33}{wall:9.1f} s   {wall / n:6.2f} s/cycle   {n / wall:6.1f} cycles/s   "
+                  f"load {os.getloadavg()[0]:5.2f}   {same}", flush=True)
 
     if "1" not in skip:
         run("1 worker (in process)", workers=1)

@@ -9,8 +9,12 @@ setting seen before is served from the widget's cache; the lines marked "new" mo
 not seen before (the cost a reader pays once).  The browser round trip adds a little
 (``tests/live_widgets_check.py`` measures it in JupyterLab).
 
-Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_widgets.py`` (exit 1 if a CPU
-median misses its target).
+Issue 26 (target 0.5 s per new setting of the Chapter 6 widget): ``--ch6-paths`` moves the
+Chapter 6 widget to new settings on the reference path (``tuken.plant._jit.reference_path``)
+and on the fast path, side by side, and stops there.
+
+Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_widgets.py [--ch6-paths]`` (exit 1
+if a CPU median misses its target).
 """
 import os
 import statistics
@@ -48,7 +52,28 @@ def report(label, target, times):
           flush=True)
 
 
+def ch6_paths() -> int:
+    from tuken.plant._jit import reference_path
+    from tuken.widgets.ch6_2_adaptive_comparison import cycle_widget
+    print("load average:", os.getloadavg())
+    for label, ctx in (("reference", reference_path), ("fast", None)):
+        w = cycle_widget()
+        seeds = (1, 2) if label == "reference" else (3, 4)         # new settings on each path (slider 0-9)
+        for strategy in ("one-shot", "fixed", "gain-scheduling", "adaptive"):
+            controls(w)["strategy"].value = strategy
+            if ctx is None:
+                times = moves(w, "seed", list(seeds))
+            else:
+                with ctx():
+                    times = moves(w, "seed", list(seeds))
+            report(f"ch6 {strategy} new seeds, {label} path (200 s)", 0.5, times)
+    print("load average:", os.getloadavg())
+    return 0
+
+
 def main() -> int:
+    if "--ch6-paths" in sys.argv[1:]:
+        return ch6_paths()
     from tuken.widgets.ch4_parameter_estimation import noise_widget
     from tuken.widgets.ch5_controller_design import PLANTS, design_widget
     from tuken.widgets.ch6_2_adaptive_comparison import cycle_widget

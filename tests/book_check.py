@@ -9,11 +9,15 @@ loaded and MathJax has typeset the page, and fails when a page
 * has a broken image (an ``<img>`` whose file does not exist or that the browser could not decode),
 * has content wider than the text column (an element that sticks out of ``article`` and is not
   inside a container that scrolls sideways), at the desktop width (1280 px) or on a phone (420 px),
-* shows internal notes in its visible text: a finding id (``S18``, ``C10``, ``F2``: allowed on
-  the errata page only) or an erratum id (``E6.4``, ``EC.8``: allowed on the errata page, where
-  they name its entries, and on the Appendix C map, which points each listing slip to one), a
-  transcription line number (``lines 97-124``, ``text line 1302``, ``(l. 1789)``), a path into
-  ``book/findings/``, or an ``NBVAL`` test tag (also in visible code),
+* shows maintainers' notes to the reader, in its text, in its shown code (comments included) or
+  inside a dropdown, open or closed: a finding id (``S18``, ``C10``, ``F2``, ``finding 10``) or a
+  reference to the unpublished engineering notes (``Engineering notes behind this paragraph``,
+  ``(the engineering notes)``), an erratum id (``E6.4``, ``EC.8``: allowed on the errata page,
+  where they name its entries, and on the Appendix C map, which points each listing slip to one),
+  a transcription line number (``lines 97-124``, ``text line 1302``, ``(l. 1789)``), a path into
+  ``book/findings/``, project history (``the configuration this book used before it followed the
+  listing``), or an ``NBVAL`` test tag,
+* is longer than :data:`MAX_HEIGHT_PX` (15,000 px) at 1280 px: a page should hold one idea,
 * has a figure without a numbered caption: every image a code cell draws must be followed,
   before the next drawing cell, by a paragraph that starts ``Figure N``/``Fig N`` or
   ``Static stand-in N`` (images inside collapsed solutions are exempt).
@@ -76,8 +80,11 @@ art.querySelectorAll('.cell_output img').forEach(function (im) {
 });
 var full = art.cloneNode(true);
 full.querySelectorAll('script, style, mjx-assistive-mml').forEach(function (e) { e.remove(); });
+// everything a reader can open: closed dropdowns and collapsed inputs included (textContent)
+var notes = full.cloneNode(true);
+notes.querySelectorAll('mjx-container, .MathJax').forEach(function (e) { e.remove(); });
 return {broken: bad, text: clone.innerText || clone.textContent,
-  full: full.innerText || full.textContent, wide: wide, nocap: nocap,
+  full: full.innerText || full.textContent, notes: notes.textContent, wide: wide, nocap: nocap,
   height: document.documentElement.scrollHeight,
   pagewide: document.documentElement.scrollWidth > window.innerWidth + 1};
 """
@@ -126,29 +133,34 @@ class _Imgs(html.parser.HTMLParser):
 
 # internal notes that must not reach the reader (see the module docstring)
 NOTE_PATTERNS = {
-    "finding id": r"\b(?:findings?\s+)?[SCF]\d{1,2}\b(?![.,]\d)",
+    "finding id": r"\b(?:findings?\s+)?[SCF]\d{1,2}\b(?![.,]\d)|\bfindings? \d+\b",
+    "reference to the engineering notes": r"[Ee]ngineering notes|\bthe project's findings\b|\bprovenance file\b",
     "erratum id": r"\b(?:EC|EA|E\d)\.\d+\b",
     "transcription line number": r"\b(?:text |transcription )?lines? \d+(?:\s*[-–]\s*\d+)?\b|\(l\. ?\d+",
     "path of an engineering note": r"book/findings/|findings_[a-z0-9]+\.md",
+    "project history": (r"\b(?:this|the) (?:book|project|page) (?:used|had|did|showed) before\b"
+                        r"|\bbefore (?:it|the book|this book) followed\b|\bin an earlier version of (?:this|the) book\b"),
 }
 # Errata ids name the entries of the errata page; they may appear there and on the Appendix C map,
-# which cross-references each listing slip to its erratum.  Finding ids (engineering notes)
-# belong in closed Provenance dropdowns everywhere else.
-ALLOWED = {"finding id": ("notebooks/errata",),
-           "erratum id": ("notebooks/errata", "book/appendix_c_fortran_map")}
+# which cross-references each listing slip to its erratum.  Nothing else is allowed anywhere.
+ALLOWED = {"erratum id": ("notebooks/errata", "book/appendix_c_fortran_map")}
+#: the longest page, at 1280 px (issue: pages of one idea)
+MAX_HEIGHT_PX = 15000
 
 
 def internal_notes(visible: str, full: str, page_name: str) -> list[str]:
-    """Internal engineering notes found in a page's visible text (``full`` includes code)."""
+    """Maintainers' notes found in what a reader of the page can see or open: ``full`` is the
+    page's text with its shown code and the content of its dropdowns, open or closed."""
     out = []
+    text = visible + "\n" + full
     for what, pattern in NOTE_PATTERNS.items():
         if page_name in ALLOWED.get(what, ()):
             continue
-        hit = re.search(pattern, visible)
+        hit = re.search(pattern, text)
         if hit:
-            ctx = visible[max(0, hit.start() - 40): hit.end() + 40].replace("\n", " ")
-            out.append(f"{what} in the text: ...{ctx}...")
-    if "NBVAL" in full:
+            ctx = text[max(0, hit.start() - 40): hit.end() + 40].replace("\n", " ")
+            out.append(f"{what}: ...{ctx}...")
+    if "NBVAL" in text:
         out.append("an NBVAL test tag is visible")
     return out
 
@@ -210,7 +222,10 @@ def check_page(driver, page: Path, shots: Path, html_dir: Path) -> list[str]:
                             + ", ".join(d["wide"][:5]))
         elif d["pagewide"]:
             problems.append(f"the page scrolls sideways at {label}")
-    problems += internal_notes(visible, data["full"], name)
+    problems += internal_notes(visible, data.get("notes") or data["full"], name)
+    if data["height"] > MAX_HEIGHT_PX:
+        problems.append(f"page is {data['height']} px high at 1280 px (more than {MAX_HEIGHT_PX}): "
+                        "split it into pages of one idea")
     for src in data["nocap"]:
         problems.append(f"figure without a numbered caption: {src}")
     if len(visible.strip()) < 200:

@@ -12,10 +12,20 @@ What it does (run by ``.ci/run``; about a minute):
    the keyboard several times and, after each move, waits until the figure below the
    slider is a different image; reports the update latency (key press to new image);
 4. fails when the figure does not change, when a widget error or a Python traceback shows
-   in the page, or when the median latency exceeds ``--max-latency`` (default 1.0 s: the
-   0.3-s target for a quiet machine is measured by ``benchmarks/bench_widgets.py``; on a
-   machine whose load average exceeds its cores the bound is multiplied by the load per core);
-5. stops the server (by its PID) and the browser, whatever happened.
+   in the page, or when the median latency exceeds its bound: ``--quiet-latency`` (0.3 s) on a
+   quiet machine (load average at most one per core), ``--max-latency`` (1.0 s) times the load
+   per core on a busier one (``benchmarks/bench_widgets.py`` measures the kernel side of every
+   control, CPU time included);
+5. saves the notebook from JupyterLab, as a reader does, in a git repository of the copy that has
+   the nbstripout filter of README "Tests": fails if ``git status`` shows a change, if the reader's
+   outputs were not kept in the file, or if the notebook's execution key changed;
+6. stops the server (by its PID) and the browser, whatever happened.
+
+``--reading [NOTEBOOK ...]`` runs the reading check instead: every notebook with inline numbers
+or MyST directives (default: all such notebooks), as an executed copy (outputs and evaluated inline
+expressions of its current execution, ``tests/nbcache.py``), opened in JupyterLab with
+jupyterlab-myst; it fails on raw MyST (``{eval}``, ``{glue``, ``:class:``, a directive fence), a
+MyST error, a visible helper cell, or an inline number that does not show the value the book shows.
 
 Usage: ``python tests/live_widgets_check.py [--notebook ch5_controller_design.ipynb]
 [--moves 5] [--max-latency 1.0] [--keep-open]``.  Needs ``chromium`` and
@@ -56,6 +66,10 @@ def start_lab(workdir: Path, port: int, token: str, log) -> subprocess.Popen:
     if hasattr(os, "geteuid") and os.geteuid() == 0:
         cmd.append("--allow-root")
     env = dict(os.environ, JUPYTER_CONFIG_DIR=str(workdir / ".jupyter"), TQDM_DISABLE="1")
+    # every cell in the page (no windowing), so that the checks see the whole notebook
+    settings = workdir / ".jupyter" / "lab" / "user-settings" / "@jupyterlab" / "notebook-extension"
+    settings.mkdir(parents=True, exist_ok=True)
+    (settings / "tracker.jupyterlab-settings").write_text('{"windowingMode": "none"}')
     env.pop("MPLBACKEND", None)
     proc = subprocess.Popen(cmd, cwd=workdir, stdout=log, stderr=subprocess.STDOUT, env=env,
                             start_new_session=True)
@@ -163,13 +177,67 @@ return idx.length;
 """
 
 
+def _git(cwd: Path, *args) -> str:
+    return subprocess.run(["git", "-c", "user.name=live check", "-c", "user.email=live@localhost", *args],
+                          cwd=cwd, capture_output=True, text=True, check=True, timeout=120).stdout
+
+
+def _git_with_filter(folder: Path) -> None:
+    """Make the copied notebooks a git repository of their own with the nbstripout filter that
+    README "Tests" tells contributors to install, and commit them as stored."""
+    _git(folder, "init", "-q")
+    py = sys.executable
+    _git(folder, "config", "filter.nbstripout.clean", f'"{py}" -m nbstripout --keep-id')
+    _git(folder, "config", "filter.nbstripout.smudge", "cat")
+    _git(folder, "config", "filter.nbstripout.extrakeys", "cell.metadata.user_expressions")
+    shutil.copy(ROOT / ".gitattributes", folder / ".gitattributes")
+    (folder / ".gitignore").write_text(".jupyter/\n.ipynb_checkpoints/\n*.log\n")
+    _git(folder, "add", "-A")
+    _git(folder, "commit", "-q", "-m", "stored notebooks")
+
+
+def _save_and_compare(drv, folder: Path, notebook: str) -> list[str]:
+    """Save the notebook from JupyterLab (as a reader does after Run All), then check that git sees
+    no change, that the reader's outputs stayed in the file, and that the execution key is
+    unchanged (the next test run reuses its executions)."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    import nbcache
+    import nbformat
+
+    path = folder / notebook
+    mtime = path.stat().st_mtime
+    drv.execute_script("window.jupyterapp.commands.execute('docmanager:save')")
+    _wait(lambda: path.stat().st_mtime != mtime, 60, "the notebook to be saved", poll=0.2)
+    time.sleep(0.5)
+    problems = []
+    # git lists a file whose size changed as modified without running the clean filter (a known
+    # limit of git filters; `git diff` shows nothing): what git would store is what `git add`
+    # stages, so stage the reader's file (in this throwaway copy) and compare with the commit
+    diff = subprocess.run(["git", "diff", "--quiet"], cwd=folder, timeout=120).returncode
+    _git(folder, "add", "-u")
+    status = _git(folder, "status", "--porcelain").strip()
+    if diff or status:
+        problems.append(f"after Run All and Save, git sees a change (git diff exit {diff}): {status}")
+    saved = nbformat.read(path, as_version=4)
+    if not any(c.get("outputs") for c in saved.cells if c.cell_type == "code"):
+        problems.append("the saved notebook kept none of the reader's outputs")
+    committed = nbformat.reads(_git(folder, "show", f"HEAD:{notebook}"), as_version=4)
+    if nbcache.inputs_key(nbcache.stripped(saved), "p") != nbcache.inputs_key(nbcache.stripped(committed), "p"):
+        problems.append("saving changed the notebook's execution key: the next test run would execute it again")
+    print(f"live: saved {notebook}; git status {'clean' if not status else 'CHANGED'}, "
+          f"{sum(bool(c.get('outputs')) for c in saved.cells if c.cell_type == 'code')} cells with the "
+          "reader's outputs kept in the file")
+    return problems
+
+
 def check(notebook: str, moves: int, max_latency: float, keep_open: bool = False,
-          run_all: bool = False) -> int:
+          run_all: bool = False, quiet_latency: float = 0.3) -> int:
     from selenium.webdriver.common.keys import Keys
     work = Path(tempfile.mkdtemp(prefix="tuken-live-"))
     shutil.copytree(ROOT / "notebooks", work / "notebooks",
                     ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
     before = (ROOT / "notebooks" / notebook).read_bytes()
+    _git_with_filter(work / "notebooks")
     port, token = _free_port(), secrets.token_hex(16)
     log = open(work / "jupyterlab.log", "w")
     lab = drv = None
@@ -227,13 +295,18 @@ def check(notebook: str, moves: int, max_latency: float, keep_open: bool = False
         med = statistics.median(latencies)
         # on a machine busier than its cores every process waits its turn: the bound scales
         # with the load average per core (1 on a quiet machine), and the log says so
-        load = max(1.0, os.getloadavg()[0] / (os.cpu_count() or 1))
-        bound = max_latency * load
-        print(f"live: latency bound {bound:.2f} s (= {max_latency} s x load per core {load:.1f})")
+        load = os.getloadavg()[0] / (os.cpu_count() or 1)
+        if load <= 1.0:        # a quiet machine: the issue's target
+            bound = quiet_latency
+            print(f"live: latency bound {bound:.2f} s (quiet machine, load per core {load:.1f})")
+        else:
+            bound = max_latency * load
+            print(f"live: latency bound {bound:.2f} s (= {max_latency} s under load x load per core {load:.1f})")
         if med > bound:
             problems.append(f"median update latency {med:.3f} s > {bound:.2f} s")
         if (ROOT / "notebooks" / notebook).read_bytes() != before:
             problems.append("the tracked notebook changed during the session")
+        problems += _save_and_compare(drv, work / "notebooks", notebook)
         if keep_open:
             input("browser open; press Enter to stop ")
     except Exception as exc:  # report, then clean up
@@ -262,16 +335,170 @@ def check(notebook: str, moves: int, max_latency: float, keep_open: bool = False
     return 0
 
 
+# ------------------------------------------------------------------ the reading check (MyST)
+
+#: raw MyST that must not show in a rendered markdown cell
+RAW_MYST = ("{glue", "{eval}", ":class:", "```{", ":::{", "{dropdown}", "{admonition}", "{index}")
+
+READ_PAGE = """
+const nb = window.jupyterapp.shell.currentWidget.content;
+const out = {raw: [], visibleHelpers: [], text: '', rendered: 0, cells: nb.widgets.length, errors: []};
+nb.widgets.forEach((c, i) => {
+  const m = c.model;
+  const tags = (m.getMetadata && m.getMetadata('tags')) || [];
+  const hidden = tags.includes('remove-cell') || tags.includes('remove-input') || tags.includes('hide-input');
+  if (m.type === 'markdown') {
+    const r = c.node.querySelector('.jp-RenderedMarkdown, .jp-MarkdownOutput, .myst');
+    if (r && c.rendered !== false) { out.rendered += 1; out.text += '\\n' + r.innerText; }
+    r && r.querySelectorAll('.admonition-error, .myst-error, [class*="error"]').forEach(e =>
+      out.errors.push(i + ': ' + e.innerText.slice(0, 160)));
+  } else if (m.type === 'code' && hidden) {
+    const ed = c.node.querySelector('.jp-InputArea-editor');
+    if (ed && ed.offsetParent !== null && ed.getBoundingClientRect().height > 0) out.visibleHelpers.push(i);
+  }
+});
+return out;
+"""
+
+
+def _executed_copy(path: Path):
+    """The notebook at *path* with the outputs and evaluated inline expressions of its current
+    execution (``tests/nbcache.py``: from the cache, or run now), as a reader's Run All leaves it."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    import nbcache
+    import nbformat
+
+    ex = nbcache.execute(path)
+    if ex.error:
+        raise RuntimeError(f"{path.name} did not execute:\n{ex.error}")
+    stored = nbformat.read(path, as_version=4)
+    run = [c for c in ex.notebook.cells if c.cell_type == "code"]
+    exprs = {}
+    for cell in ex.notebook.cells:
+        for item in cell.get("metadata", {}).get("user_expressions", []):
+            exprs[item["expression"]] = item["result"]
+    code = iter(run)
+    for cell in stored.cells:
+        if cell.cell_type == "code":
+            done = next(code)
+            cell.outputs, cell.execution_count = done.outputs, done.get("execution_count")
+        elif cell.cell_type == "markdown":
+            found = nbcache.inline_expressions(cell.source)
+            if found:
+                cell.metadata["user_expressions"] = [{"expression": e, "result": exprs[e]} for e in found]
+    return stored, exprs
+
+
+def reading_check(notebooks: list[str]) -> int:
+    """Open each notebook (an executed copy, as Run All leaves it) in JupyterLab with jupyterlab-myst
+    and fail on raw MyST, a MyST error, a visible helper cell, or an inline number that does not
+    render the value the built book shows (the same stored result)."""
+    import nbformat
+
+    work = Path(tempfile.mkdtemp(prefix="tuken-read-"))
+    (work / "notebooks").mkdir()
+    expected = {}
+    for name in notebooks:
+        nb, exprs = _executed_copy(ROOT / "notebooks" / name)
+        nbformat.write(nb, work / "notebooks" / name)
+        expected[name] = {e: r["data"]["text/plain"].strip("'\"") for e, r in exprs.items()}
+    port, token = _free_port(), secrets.token_hex(16)
+    log = open(work / "jupyterlab.log", "w")
+    lab = drv = None
+    problems = []
+    try:
+        lab = start_lab(work / "notebooks", port, token, log)
+        drv = browser()
+        for name in notebooks:
+            drv.get(f"http://127.0.0.1:{port}/lab/tree/{name}?token={token}")
+            _wait(lambda: drv.execute_script(
+                "return window.jupyterapp && window.jupyterapp.shell.currentWidget"
+                " && window.jupyterapp.shell.currentWidget.content"
+                " && document.querySelector('.jp-Notebook .jp-Cell')"), 120, f"{name} to open")
+            # render every markdown cell: scroll through the notebook (cells render when shown)
+            drv.execute_script("""
+                const nb = window.jupyterapp.shell.currentWidget.content;
+                nb.widgets.forEach(c => { if (c.model.type === 'markdown') c.rendered = true; });""")
+            time.sleep(1.0)
+            for frac in range(0, 101, 5):
+                drv.execute_script("const n = document.querySelector('.jp-WindowedPanel-outer,"
+                                   " .jp-Notebook'); n.scrollTop = n.scrollHeight * arguments[0] / 100;", frac)
+                time.sleep(0.15)
+            page = _wait(lambda: (lambda r: r if r and r["rendered"] else None)(
+                drv.execute_script(READ_PAGE)), 60, f"{name}'s markdown to render")
+            text = page["text"]
+            raw = [r for r in RAW_MYST if r in text]
+            if raw:
+                i = text.index(raw[0])
+                problems.append(f"{name}: raw MyST {raw} shows: ...{text[max(0, i - 60):i + 60]!r}...")
+            if page["errors"]:
+                problems.append(f"{name}: MyST errors: {page['errors'][:3]}")
+            if page["visibleHelpers"]:
+                problems.append(f"{name}: helper cells visible: {page['visibleHelpers'][:10]}")
+            missing = [f"{e} = {v}" for e, v in expected[name].items() if v not in text]
+            if missing:
+                shown = [e.split(" = ")[0] for e in missing if e.split(" = ")[0] in text]
+                problems.append(f"{name}: inline numbers not rendered as in the book: {missing[:6]}"
+                                + (f" (shown as the expression: {shown[:6]})" if shown else ""))
+            print(f"live: {name}: {page['rendered']} markdown cells rendered, "
+                  f"{len(expected[name])} inline numbers, raw MyST {len(raw)}, "
+                  f"visible helper cells {len(page['visibleHelpers'])}")
+    except Exception as exc:
+        problems.append(f"{type(exc).__name__}: {exc}")
+        if drv is not None:
+            try:
+                drv.save_screenshot(str(work / "read_failure.png"))
+            except Exception:
+                pass
+    finally:
+        if drv is not None:
+            drv.quit()
+        stop(lab)
+        log.close()
+    for p in problems:
+        print(f"FAIL {p}")
+    if problems:
+        print(f"live: reading check files kept in {work}")
+        return 1
+    shutil.rmtree(work, ignore_errors=True)
+    print(f"live: reading ok ({len(notebooks)} notebooks: no raw MyST, no visible helper cell, "
+          "inline numbers as in the book)")
+    return 0
+
+
+def myst_notebooks() -> list[str]:
+    """The notebooks whose markdown uses inline expressions or directives."""
+    import json
+    import re
+
+    out = []
+    for p in sorted((ROOT / "notebooks").glob("*.ipynb")):
+        md = "".join("".join(c["source"]) for c in json.loads(p.read_text(encoding="utf-8"))["cells"]
+                     if c["cell_type"] == "markdown")
+        if re.search(r"\{(eval|glue)|^(```|:::)\{", md, re.M):
+            out.append(p.name)
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--notebook", default="ch5_controller_design.ipynb")
     ap.add_argument("--moves", type=int, default=5)
-    ap.add_argument("--max-latency", type=float, default=1.0)
+    ap.add_argument("--max-latency", type=float, default=1.0,
+                    help="bound of the median latency under load, per unit of load per core (s)")
+    ap.add_argument("--quiet-latency", type=float, default=0.3,
+                    help="bound of the median latency on a quiet machine (load per core <= 1) (s)")
     ap.add_argument("--keep-open", action="store_true")
     ap.add_argument("--run-all", action="store_true",
                     help="run every cell (Run All) instead of the widget's own cell")
+    ap.add_argument("--reading", nargs="*", metavar="NOTEBOOK",
+                    help="the reading check instead: open these notebooks (default: every notebook "
+                         "with inline expressions or directives) as executed copies and check the "
+                         "rendered MyST")
     a = ap.parse_args(argv)
-    return check(a.notebook, a.moves, a.max_latency, a.keep_open, a.run_all)
+    if a.reading is not None:
+        return reading_check(a.reading or myst_notebooks())
+    return check(a.notebook, a.moves, a.max_latency, a.keep_open, a.run_all, a.quiet_latency)
 
 
 if __name__ == "__main__":

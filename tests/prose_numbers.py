@@ -87,6 +87,107 @@ def unbacked(path: Path) -> list[tuple[int, str]]:
     return out
 
 
+# ----------------------------------------------------------------------------- claims of a status
+#: words that claim a printed number is reproduced
+CLAIM = re.compile(r"(?<![-\w])(reproduc(?:e|es|ed)|holds?|match(?:es|ed)?|agrees?|agreed)(?![-\w])", re.I)
+#: a denial just before the claim word ("is not reproduced", "does not hold", "cannot match")
+_DENIAL = re.compile(r"\b(not|no|never|none|neither|nor|fails?|failed|cannot)\b|n't\b", re.I)
+#: words that make a sentence a condition, a hypothesis or a claim with exceptions
+_CONDITION = re.compile(r"\b(if|whether|unless|except|would|could|might|should|can|expected|why|\?)\b|\?", re.I)
+_SRC_WORDS = {"eq": "Eq", "eqs": "Eq", "equation": "Eq", "equations": "Eq", "table": "Table", "tables": "Table"}
+_SRC_RUN = re.compile(r"\b(Eqs?|Equations?|Tables?)\.?\s+((?:[A-C]?\d+\.\d+(?:\s*[-–]\s*[A-C]?\d+\.\d+)?"
+                      r"(?:\s*,\s*|\s+and\s+|\s+or\s+)?)+)", re.I)
+
+
+def sources(text: str) -> set[str]:
+    """The equations and tables a text names, ranges expanded: ``"Eqs 6.12-6.14"`` ->
+    ``{"Eq 6.12", "Eq 6.13", "Eq 6.14"}``."""
+    out = set()
+    for m in _SRC_RUN.finditer(text):
+        kind = _SRC_WORDS[m.group(1).lower().rstrip(".")]
+        for part in re.finditer(r"([A-C]?)(\d+)\.(\d+)(?:\s*[-–]\s*([A-C]?)(\d+)\.(\d+))?", m.group(2)):
+            pre, ch, lo = part.group(1), part.group(2), int(part.group(3))
+            hi = int(part.group(6)) if part.group(6) and part.group(5) == ch else lo
+            for k in range(lo, hi + 1):
+                out.add(f"{kind} {pre}{ch}.{k}")
+    return out
+
+
+def sentences(text: str) -> list[str]:
+    """The sentences of one markdown cell (code, math and glue roles blanked, line breaks joined)."""
+    text = re.sub(r"```.*?```", " ", text, flags=re.S)
+    text = re.sub(r"\$\$.*?\$\$", " ", text, flags=re.S)
+    text = re.sub(r"\$[^$]*\$", " x ", text)
+    text = re.sub(r"\{glue(?::\w+)?\}`[^`]*`", " x ", text)
+    text = re.sub(r"`[^`]*`", " x ", text)
+    out = []
+    for block in re.split(r"\n\s*\n|\n(?=\s*(?:#|[*-] |\d+\. |>|\|))", text):   # paragraphs, headings, items
+        block = re.sub(r"\s+", " ", block).strip()
+        out += [s.strip() for s in re.split(r"(?<=[.!?;])\s+(?=[A-Z*(\[])", block) if s.strip()]
+    return out
+
+
+def positive_claims(text: str) -> list[tuple[str, set[str]]]:
+    """(sentence, sources) of every sentence of ``text`` that claims, without denial or condition,
+    that something is reproduced, holds, matches or agrees, and names equations or tables."""
+    out = []
+    for s in sentences(text):
+        if _CONDITION.search(s):
+            continue
+        for m in CLAIM.finditer(s):
+            before = " ".join(s[:m.start()].split()[-4:])
+            if not _DENIAL.search(before):
+                src = sources(s)
+                if src:
+                    out.append((s, src))
+                break
+    return out
+
+
+#: item words a claim may narrow itself to: the word in a sentence -> what the row's item contains
+ITEM_WORDS = {r"\bSEs?\b": ("SE",), r"r²|\br2\b|\br\^2": ("r2", "r²"), r"\bdelays?\b": ("delay",),
+              r"\bslopes?\b": (" m ", " m"), r"\bintercepts?\b": (" b ", " b"), r"\bdamping\b": ("damping",),
+              r"\bmeans?\b": ("mean",), r"\bstandard deviations?\b": (" sd",)}
+
+
+def item_words(sentence: str) -> list[tuple[str, ...]]:
+    """The item words a sentence narrows its claim to (every group must match, e.g. SE and mean)."""
+    return [want for pat, want in ITEM_WORDS.items() if re.search(pat, sentence)]
+
+
+def row_sources(row) -> set[str]:
+    """The equations and tables a scorecard row's source names (``"Eq 4.35 / ENGINE"`` -> Eq 4.35)."""
+    return sources(row.source.replace("/", " and "))
+
+
+def overstated(path: Path, card) -> list[tuple[int, str, list[str]]]:
+    """(cell, sentence, failing rows) of every positive claim of notebook ``path`` about equations or
+    tables whose counted scorecard rows are not all reproduced (or true by construction)."""
+    by_source: dict[str, list] = {}
+    for rid, row in card.ids().items():
+        if row.counted:
+            for s in row_sources(row):
+                by_source.setdefault(s, []).append((rid, row))
+    cells = json.loads(path.read_text(encoding="utf-8"))["cells"]
+    out = []
+    for i, cell in enumerate(cells):
+        if cell["cell_type"] != "markdown":
+            continue
+        for sentence, src in positive_claims("".join(cell["source"])):
+            rows = [(rid, r) for s in sorted(src) for rid, r in by_source.get(s, [])]
+            narrow = item_words(sentence)
+            if narrow:
+                rows = [(rid, r) for rid, r in rows if all(any(w in f" {r.item} " for w in ws) for ws in narrow)
+                        or not any(any(w in f" {r.item} " for w in ws) for ws in ITEM_WORDS.values())
+                        and False]
+            strict = any(m.group(1).lower().startswith("reproduc") for m in CLAIM.finditer(sentence))
+            ok = ("reproduced", "by construction") if strict else ("reproduced", "consistent", "by construction")
+            bad = [f"{rid} {r.status}" for rid, r in rows if r.status not in ok]
+            if rows and bad:
+                out.append((i, sentence, bad))
+    return out
+
+
 if __name__ == "__main__":   # pragma: no cover - a report for the notebook authors
     for nb in NOTEBOOKS:
         bad = unbacked(nb)

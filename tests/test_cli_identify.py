@@ -50,7 +50,7 @@ def test_identify_offers_methods_and_criteria():
     rc, out = _run(["--json", "--seed", "1", "--criterion", "bic"])
     assert rc == 0
     doc = json.loads(out)
-    assert doc["criterion"] == "bic" and doc["method"] == "pmf"
+    assert doc["criterion"] == "bic"
     with pytest.raises(SystemExit):
         _run(["--criterion", "largest"])
     with pytest.raises(SystemExit):

@@ -185,11 +185,12 @@ def test_a_wrong_catalogue_number_fails(ev):
 
 
 def test_the_page_renders_every_entry_from_the_catalogue():
-    """notebooks/errata.ipynb: each erratum has its heading (the catalogue's summary) followed by a
-    code cell that renders the entry from the catalogue (input hidden, MyST output), in catalogue
-    order within each chapter; no entry text is typed into the page."""
+    """The errata pages (notebooks/errata*.ipynb, one per chapter): each erratum has its heading (the
+    catalogue's summary) followed by a code cell that renders the entry from the catalogue (input
+    hidden, MyST output); every entry is on exactly one page; no entry text is typed into a page."""
     import json
-    cells = json.loads((ROOT / "notebooks" / "errata.ipynb").read_text(encoding="utf-8"))["cells"]
+    cells = [c for nb in sorted((ROOT / "notebooks").glob("errata*.ipynb"))
+             for c in json.loads(nb.read_text(encoding="utf-8"))["cells"]]
     seen = []
     for i, c in enumerate(cells):
         m = re.fullmatch(r"### (E[0-9A-C]+\.\d+): (.*)", "".join(c["source"]))
@@ -205,13 +206,16 @@ def test_the_page_renders_every_entry_from_the_catalogue():
         assert "remove-input" in entry["metadata"]["tags"], e.id
         assert entry["metadata"]["mystnb"] == {"markdown_format": "myst"}, e.id
         seen.append(e.id)
-    assert sorted(seen) == sorted(e.id for e in E.ERRATA)
+    assert sorted(seen) == sorted(e.id for e in E.ERRATA) and len(seen) == len(set(seen))
     for c in cells:
         if c["cell_type"] == "markdown":
             assert "**Holds instead:**" not in "".join(c["source"])
     md = E.by_id("E4.1")._repr_markdown_()
-    assert md.startswith("*claim does not hold*; Sec 4.2.\n") and "Transcription references: l. 336, 359." in md
-    assert "```{dropdown} Provenance" in md and "*Textual erratum" in E.by_id("E4.3").to_page_markdown()
+    assert md.startswith("*claim does not hold*; Sec 4.2.\n") and "*Textual erratum" in E.by_id("E4.3").to_page_markdown()
+    # no maintainer notes on the reader's page: no transcription line numbers, note ids or file paths
+    for e in E.ERRATA:
+        page = e.to_page_markdown()
+        assert not re.search(r"\bl\. \d|lines? \d{3,}|findings_|book/findings|Provenance", page), e.id
 
 
 # ------------------------------------------------------------------ evidence values
@@ -317,9 +321,11 @@ def test_chapter_6_tables(ev):
     assert sorted((r.source, r.item) for r in joint) == [("Table 6.10", "1600-1800 rpm: K"),
                                                         ("Table 6.10", "1600-1800 rpm: omega_n")]
     assert sum(r.status == "not reproduced" for r in ev["E6.7"]) == 5
-    assert ev["E6.7"].counts() == {"reproduced": 16, "consistent": 9, "not reproduced": 5, "by construction": 0}
+    assert ev["E6.7"].counts() == {"reproduced": 16, "consistent": 9, "inconclusive": 0, "not reproduced": 5,
+                                  "by construction": 0}
     means = ev["E6.8"]
-    assert means.counts() == {"reproduced": 3, "consistent": 0, "not reproduced": 21, "by construction": 0}
+    assert means.counts() == {"reproduced": 3, "consistent": 0, "inconclusive": 0, "not reproduced": 21,
+                             "by construction": 0}
     se = [r for r in means if r.source == "Table 6.5" and r.item == "mean torque SE vs Table B.4"][0]
     assert se.computed == pytest.approx(17.889, abs=1e-3)
 

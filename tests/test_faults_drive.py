@@ -13,12 +13,9 @@ import os
 import signal
 import subprocess
 import sys
-from pathlib import Path
+import time
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).parent))
-from fault_helpers import poll  # noqa: E402
 
 from tuken.cycle import denormalize
 from tuken.hardware import read_journal, read_run_record
@@ -27,6 +24,16 @@ from tuken.hardware.drive import drive_test_cell, read_drive_state
 from tuken.run import run_cycle
 
 SHORT = denormalize().segment(0, 40)
+
+
+def _poll(cond, timeout_s, what):
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        v = cond()
+        if v:
+            return v
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
 
 
 @pytest.mark.parametrize("sig", ["KILL", "STOP"])
@@ -111,11 +118,11 @@ def test_host_stopped_longer_than_the_heartbeat_timeout(tmp_path):
                 return any(r.get("event") == "step_test" for r in read_journal(d / "journal.jsonl"))
             except (FileNotFoundError, ValueError):
                 return False
-        poll(lambda: in_step_tests() or proc.poll() is not None, 600, "the step tests")
+        _poll(lambda: in_step_tests() or proc.poll() is not None, 600, "the step tests")
         assert proc.poll() is None, proc.communicate()[1].decode()[-2000:]
         os.kill(proc.pid, signal.SIGSTOP)                  # the host hangs
         try:
-            ev = poll(lambda: [e for e in read_drive_state(d / "actuator_drive.jsonl")
+            ev = _poll(lambda: [e for e in read_drive_state(d / "actuator_drive.jsonl")
                                 if e["event"] == "rack_closed"], 10 * HEARTBEAT_TIMEOUT_S + 30,
                        "the drive's watchdog")
         finally:

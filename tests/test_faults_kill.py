@@ -12,15 +12,21 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
-from fault_helpers import poll  # noqa: E402
-
 from tuken.hardware import read_journal, read_run_record
 from tuken.hardware.drive import read_drive_state
+
+
+def _poll(cond, timeout_s, what):
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        v = cond()
+        if v:
+            return v
+        time.sleep(0.2)
+    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
 
 
 def _n_seconds(d):
@@ -83,17 +89,15 @@ def _check(sig, d, proc):
         safe = [r for r in rows if r.get("event") == "safe_state"]
         assert safe and safe[-1]["rack_closed"] and safe[-1]["dyno_stopped"]
         assert [r for r in rows if r["k"] == "s"][-1]["pos_v"] > 4.35
-        drive = poll(lambda: [e for e in read_drive_state(d / "actuator_drive.jsonl")
-                               if e["event"] in ("link_closed", "rack_closed")], 120, "the drive's last event",
-                     interval_s=0.2)
+        drive = _poll(lambda: [e for e in read_drive_state(d / "actuator_drive.jsonl")
+                               if e["event"] in ("link_closed", "rack_closed")], 120, "the drive's last event")
         assert drive[-1]["rack"] == "closed"
     else:
         assert proc.returncode == -signal.SIGKILL
         assert rec["state"] == "killed" and "killed" in rec["reason"]
         # the host could not close the rack: the drive's watchdog did
-        ev = poll(lambda: [e for e in read_drive_state(d / "actuator_drive.jsonl")
-                            if e["event"] == "rack_closed"], 120,
-                  "the drive watchdog closing the rack", interval_s=0.2)
+        ev = _poll(lambda: [e for e in read_drive_state(d / "actuator_drive.jsonl")
+                            if e["event"] == "rack_closed"], 120, "the drive watchdog closing the rack")
         assert ev[-1]["by"] == "actuator watchdog" and ev[-1]["position_v"] > 4.35
         assert ev[-1]["from_v"] < 4.35                   # it was open when the host died
         assert any(e["event"] == "watchdog" for e in read_drive_state(d / "actuator_drive.jsonl"))

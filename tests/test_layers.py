@@ -123,8 +123,70 @@ def layer_violations(root: Path = ROOT) -> list[str]:
     return bad
 
 
-def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
-    """Strongly connected components of more than one node (Tarjan), each as sorted full names."""
+def import_cycles(root: Path = ROOT) -> list[list[str]]:
+    """Cycles of the module graph (an import of ``a.b.c`` also runs ``a`` and ``a.b``)."""
+    modules = _modules(root)
+    graph = {}
+    for name, path in modules.items():
+        targets = set()
+        for t in _imports(name, path, modules):
+            targets.add(t)
+            parts = t.split(".")
+            for i in range(1, len(parts)):
+                anc = ".".join(parts[:i])
+                if not (name == anc or name.startswith(anc + ".")):
+                    targets.add(anc)
+        graph[name] = targets - {name}
+    # Tarjan's strongly connected components
+    index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(_full(c) for c in comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def _top(name: str) -> str:
+    return name.split(".", 1)[0]
+
+
+def package_graph(root: Path = ROOT) -> dict[str, set[str]]:
+    """Top-level module or subpackage -> the top-level ones it imports (the root '' left out)."""
+    modules = _modules(root)
+    graph: dict[str, set[str]] = {}
+    for name, path in modules.items():
+        if not name:
+            continue
+        targets = {_top(t) for t in _imports(name, path, modules) if t}
+        graph.setdefault(_top(name), set()).update(targets - {_top(name)})
+    return graph
+
+
+def package_cycles(root: Path = ROOT) -> list[list[str]]:
+    """Cycles of :func:`package_graph` (strongly connected components of more than one node)."""
+    graph = package_graph(root)
     index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
 
     def visit(v):
@@ -153,44 +215,6 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
         if v not in index:
             visit(v)
     return out
-
-
-def import_cycles(root: Path = ROOT) -> list[list[str]]:
-    """Cycles of the module graph (an import of ``a.b.c`` also runs ``a`` and ``a.b``)."""
-    modules = _modules(root)
-    graph = {}
-    for name, path in modules.items():
-        targets = set()
-        for t in _imports(name, path, modules):
-            targets.add(t)
-            parts = t.split(".")
-            for i in range(1, len(parts)):
-                anc = ".".join(parts[:i])
-                if not (name == anc or name.startswith(anc + ".")):
-                    targets.add(anc)
-        graph[name] = targets - {name}
-    return _cycles(graph)
-
-
-def _top(name: str) -> str:
-    return name.split(".", 1)[0]
-
-
-def package_graph(root: Path = ROOT) -> dict[str, set[str]]:
-    """Top-level module or subpackage -> the top-level ones it imports (the root '' left out)."""
-    modules = _modules(root)
-    graph: dict[str, set[str]] = {}
-    for name, path in modules.items():
-        if not name:
-            continue
-        targets = {_top(t) for t in _imports(name, path, modules) if t}
-        graph.setdefault(_top(name), set()).update(targets - {_top(name)})
-    return graph
-
-
-def package_cycles(root: Path = ROOT) -> list[list[str]]:
-    """Cycles of :func:`package_graph` (strongly connected components of more than one node)."""
-    return _cycles(package_graph(root))
 
 
 def split_packages(root: Path = ROOT) -> list[str]:

@@ -1,20 +1,25 @@
-"""Every chapter notebook executes without error, and what it shows a reader is rounded.
+"""Every chapter notebook executes without error, what it shows a reader is rounded, and it is stored stripped.
 
-Each notebook is executed once per change of the package (``tests/nbcache.py``), sharing the
-executed copy with the book build's jupyter-cache: in CI the notebooks run once, in parallel,
-before the book build, and neither the build nor this test runs them again.  The science in a
-notebook is checked by its own ``assert`` cells (hidden from the book) and by the package tests;
-stored outputs are never compared (the notebooks are kept without outputs, which
-``test_notebooks_are_stored_without_outputs`` checks), because the last digits of a float differ
-between CPUs and BLAS builds.
+The notebooks are executed once per change of their inputs: by nbval under ``pytest``
+(``conftest.py``) or by ``tests/nbcache.py``, into the book build's jupyter-cache; these tests reuse
+that execution.  The science in a notebook is checked by its own ``assert`` cells (hidden from the
+book), by the package tests, and by nbval's comparison of the cells marked
+``# NBVAL_CHECK_OUTPUT`` (rounded headline results) with their stored outputs.  No other output is
+stored: ``test_notebooks_are_stored_without_outputs`` checks what git stores (the index), so a
+reader's Run All and Save, which keeps their outputs in their working file, changes nothing here.
 """
 from __future__ import annotations
 
 import json
 import re
+import subprocess
+import sys
 
 import pytest
 from nbcache import NOTEBOOKS, ROOT, execute
+
+sys.path.insert(0, str(ROOT / "tools"))
+from strip_notebooks import dumps, is_checked, strip  # noqa: E402
 
 FLOAT = re.compile(r"(?<![\w.])(\d+)\.(\d+)(?:[eE][-+]?\d+)?(?![\w.])")
 MAX_DIGITS = 8  # a float printed with more significant digits is a raw repr, not for a reader
@@ -23,8 +28,11 @@ IGNORED = re.compile(r"0x[0-9a-fA-F]+|[0-9a-f]{32,}")
 
 
 def _texts(nb):
-    """(cell index, text) for every plain-text or HTML output of every code cell."""
+    """(cell index, text) for every plain-text or HTML output of every code cell, and every
+    evaluated inline expression of a markdown cell."""
     for i, cell in enumerate(nb.cells):
+        for item in cell.get("metadata", {}).get("user_expressions", []):
+            yield i, item["result"].get("data", {}).get("text/plain", "")
         if cell.cell_type != "code":
             continue
         for out in cell.get("outputs", []):
@@ -59,15 +67,98 @@ def test_shown_numbers_are_rounded(executed):
     assert not bad, f"{executed.path.name} shows unrounded floats:\n" + "\n".join(bad[:20])
 
 
+def _stored(path):
+    """The text git stores for *path* (its index entry), or the file itself outside a git checkout
+    or for a notebook not yet added."""
+    rel = path.relative_to(ROOT).as_posix()
+    try:
+        out = subprocess.run(["git", "show", f":{rel}"], cwd=ROOT, capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired):
+        out = None
+    if out is not None and out.returncode == 0:
+        return out.stdout
+    return path.read_text(encoding="utf-8")
+
+
 def test_notebooks_are_stored_without_outputs():
-    """The working notebooks carry no outputs: nothing can compare against them, a reader's
-    autosave changes nothing a test reads, and an opened notebook shows no stale widget view."""
+    """What git stores of a notebook carries no outputs but those of its ``# NBVAL_CHECK_OUTPUT``
+    cells (nbval's references, which must be there), no execution counts, no widget state, no
+    evaluated inline expressions, and its helper cells hidden: the form that
+    ``tools/strip_notebooks.py`` and the nbstripout git filter write.  A reader's saved outputs in the
+    working file are not what git stores, so Run All and Save leave this test green."""
     dirty = []
     for p in NOTEBOOKS:
-        nb = json.loads(p.read_text(encoding="utf-8"))
+        text = _stored(p)
+        nb = json.loads(text)
         for i, cell in enumerate(nb["cells"]):
-            if cell["cell_type"] == "code" and (cell.get("outputs") or cell.get("execution_count")):
-                dirty.append(f"{p.relative_to(ROOT)} cell {i}")
-        if "widgets" in nb.get("metadata", {}):
-            dirty.append(f"{p.relative_to(ROOT)} metadata.widgets")
-    assert not dirty, "run `python tools/strip_notebooks.py`: " + ", ".join(dirty[:10])
+            if cell["cell_type"] != "code":
+                continue
+            if is_checked(cell) and not cell.get("outputs"):
+                dirty.append(f"{p.name} cell {i}: a # NBVAL_CHECK_OUTPUT cell without its stored output "
+                             "(python tools/store_checked_outputs.py)")
+        clean = json.loads(text)
+        strip(clean)
+        if dumps(clean) != text:
+            dirty.append(f"{p.name}: not in its stored form (python tools/strip_notebooks.py)")
+    assert not dirty, "\n".join(dirty)
+
+
+def test_every_notebook_checks_its_headline_results():
+    """Each notebook has at least one ``# NBVAL_CHECK_OUTPUT`` cell, so nbval compares something."""
+    missing = [p.name for p in NOTEBOOKS
+               if not any(is_checked(c) for c in json.loads(p.read_text(encoding="utf-8"))["cells"])]
+    assert not missing, f"notebooks without a # NBVAL_CHECK_OUTPUT cell: {missing}"
+
+
+def _reader_text(path):
+    """What a reader of the page can see or open: the markdown (dropdowns included) and the source
+    of the code cells the book shows (comments included)."""
+    if path.suffix == ".md":
+        return path.read_text(encoding="utf-8")
+    parts = []
+    for cell in json.loads(path.read_text(encoding="utf-8"))["cells"]:
+        tags = cell.get("metadata", {}).get("tags", [])
+        if cell["cell_type"] == "code" and any(t in tags for t in ("remove-cell", "remove-input")):
+            continue
+        parts.append("".join(cell["source"]))
+    return "\n".join(parts)
+
+
+BOOK_PAGES = NOTEBOOKS + sorted((ROOT / "book").glob("*.md"))
+
+
+@pytest.mark.parametrize("path", BOOK_PAGES, ids=[p.name for p in BOOK_PAGES])
+def test_no_maintainer_notes_reach_the_reader(path):
+    """No finding id, reference to the unpublished engineering notes, transcription line number,
+    path into book/findings or project history in a page's text, its dropdowns or its shown code
+    (the rules of tests/book_check.py, which also checks the built pages)."""
+    from book_check import internal_notes
+
+    name = path.relative_to(ROOT).with_suffix("").as_posix()
+    text = _reader_text(path)
+    text = re.sub(r"# NBVAL_\w+", "", text)      # the markers of hidden checked cells
+    assert not internal_notes("", text, name), internal_notes("", text, name)
+
+
+def test_the_notes_check_catches_todays_notes():
+    from book_check import internal_notes
+
+    for note in ("Engineering notes behind this paragraph: F2; F6",
+                 "finding S10 of book/findings/findings_strategies.md", "# finding S18",
+                 "(the engineering notes)", "(** the engineering notes**)",
+                 "line 2689, line 2690", "The tables above were scored with the configuration this "
+                 "book used before it followed the listing"):
+        assert internal_notes("", note, "notebooks/x"), note
+    assert not internal_notes("", "Eqs 6.3-6.9, Table 5.1, model 2, 1.45 rad/s, Figure 3.2", "notebooks/x")
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_no_control_characters_in_the_text(path):
+    """A TAB or other control character in markdown is a typing slip (a "\\tau" became TAB + "au")."""
+    bad = []
+    for i, cell in enumerate(json.loads(path.read_text(encoding="utf-8"))["cells"]):
+        if cell["cell_type"] == "markdown":
+            text = "".join(cell["source"])
+            bad += [f"cell {i}: {text[max(0, m.start() - 30):m.end() + 10]!r}"
+                    for m in re.finditer(r"[\x00-\x08\x09\x0b-\x1f]", text)]
+    assert not bad, bad

@@ -66,3 +66,65 @@ def test_only_asserts_and_quotations_back_a_number(tmp_path):
 
 def test_appendix_tables_are_references():
     assert prose_numbers("0.38-0.52 s in Tables B.1, B.2, 6.8 and 6.9; Eq A.21") == ["0.38", "0.52"]
+
+
+# ----------------------------------------------------------------------------- claims against the scorecard
+from prose_numbers import overstated, positive_claims, sources  # noqa: E402
+
+#: claims the check flags that are true of the rows they mean (the check matches whole tables):
+#: (notebook, words of the sentence) -> why the claim holds.
+REVIEWED = {
+    ("ch4_parameter_estimation.ipynb", "so Table 6.1's selected model agrees with its own model-1 row"):
+        "about the table6.1-model1 rows (printed case-5 model re-identified with model 1): by construction and "
+        "consistent; the rows flagged are the simulated cell's models, another group",
+}
+
+#: overstated claims that the issue lists on pages this change does not own (fixed by their owners):
+#: (notebook, words of the sentence) -> what the scorecard says.  The test fails when one is fixed
+#: (then remove it here) or when a new one appears.
+PENDING = {
+    ("ch5_controller_design.ipynb", "only τ = 0.30 s reproduces the printed designs"):
+        "t2 of Eq 6.9 is a misprint no plant reproduces (eq6.7-6.9-non-cancelling#7 not reproduced)",
+    ("ch7_conclusions.ipynb", "Holds on the simulator, more strongly than printed"):
+        "Tables 6.5-6.6's rows are mostly not reproduced or inconclusive; the claim is about the ranking",
+}
+
+
+@pytest.fixture(scope="module")
+def card():
+    from tuken.scorecard import collect_cached
+    return collect_cached()
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[nb.name for nb in NOTEBOOKS])
+def test_claims_say_what_the_scorecard_says(path, card):
+    """A sentence that says rows of an equation or table are reproduced, hold, match or agree (without
+    a denial or a condition) names rows the scorecard scores so: reproduced (or true by construction)
+    for "reproduced", at least consistent for "holds", "matches", "agrees"."""
+    found = overstated(path, card)
+    known = {k: v for k, v in {**REVIEWED, **PENDING}.items() if k[0] == path.name}
+    unexplained = [(i, s, bad[:4]) for i, s, bad in found if not any(words in s for (_, words) in known)]
+    assert not unexplained, "\n".join(f"cell {i}: {s!r}: {bad}" for i, s, bad in unexplained)
+    for (_, words) in known:
+        assert any(words in s for _, s, _ in found), f"{path.name}: {words!r} no longer flagged: update the lists"
+
+
+def test_the_claim_check_fails_on_the_chapter_5_sentence_it_was_written_for(card, tmp_path):
+    """Chapter 5 said a plant inside the rounding of Eq 6.10 reproduces all of Eqs 6.12-6.17 to the
+    printed digits; the scorecard marks several of their coefficients not reproduced."""
+    old = ("A plant that lies inside the printed rounding of Eq 6.10 reproduces **all** of Eqs 6.12-6.17 to the "
+           "printed\ndigits (found by least squares; shown here as evidence that the printed\ndesigns are "
+           "consistent with Eq 6.10, not used in any table):")
+    cells = [{"cell_type": "markdown", "metadata": {}, "source": [old]}]
+    path = tmp_path / "page.ipynb"
+    path.write_text(json.dumps({"cells": cells}))
+    found = overstated(path, card)
+    assert len(found) == 1 and any("eq6.12-6.14-origin-observer" in b and "not reproduced" in b for b in found[0][2])
+
+
+def test_claims_and_their_sources_are_parsed():
+    assert sources("Eqs 6.12-6.14 and Table 6.13, Tables 6.5-6.7") == {
+        "Eq 6.12", "Eq 6.13", "Eq 6.14", "Table 6.13", "Table 6.5", "Table 6.6", "Table 6.7"}
+    assert [s for s, _ in positive_claims("Eqs 6.3-6.9 are reproduced. Eq 6.13 is not reproduced. "
+                                          "If tau were 0.25 s, Eq 6.9 would match. The zero-order-hold "
+                                          "of Eq 4.35 is a model.")] == ["Eqs 6.3-6.9 are reproduced."]

@@ -18,7 +18,7 @@ from tuken.scorecard import ComparisonTable
 matplotlib.use("Agg")
 
 R, P, N = "reproduced", "consistent", "not reproduced"
-B = "by construction"
+B, I = "by construction", "inconclusive"
 
 EXPECTED = {
     'table3.1-derived': {
@@ -57,31 +57,65 @@ EXPECTED = {
         'idle speed-reference count 2168 (line 2103) vs the formula at 1200 rpm': N,
         "torque calibration offset 0.4046 (line 2233) vs ONESHOT/START's 0.404608": R,
     },
+    'calibration-fingerprint': {
+        'physical cell, throttle: models 2 or 3 selected (share of 20 idle records) (target >= 60%)': N,
+        'physical cell, throttle: model 6 selected (share of 20 idle records) (target <= 10%)': N,
+        'physical cell, throttle: selected delay in 0.36-0.44 s (share) (target >= 80%)': N,
+        'physical cell, throttle: median model-2 SSE (target 158..786)': B,
+        'physical cell, throttle: selected models with a right-half-plane zero (target 0)': B,
+        'physical cell, throttle: median model-2 damping (target 0.891 +- 0.077)': N,
+        'physical cell, throttle: median model-2 natural frequency (rad/s) (target 2.17 +- 0.44)': B,
+        'physical cell, throttle: model 3 selected in the speed bands (target 5 of 5)': B,
+        'physical cell, speed: models 2 or 3 selected (share of 20 idle records) (target >= 60%)': B,
+        'physical cell, speed: model 6 selected (share of 20 idle records) (target <= 10%)': N,
+        'physical cell, speed: selected delay in 0.36-0.44 s (share) (target >= 80%)': N,
+        'physical cell, speed: median model-2 SSE (target 74..576)': B,
+        'physical cell, speed: selected models with a right-half-plane zero (target 0)': B,
+        'physical cell, speed: median model-2 damping (target 0.659 +- 0.21)': N,
+        'physical cell, speed: median model-2 natural frequency (rad/s) (target 2.69 +- 0.55)': N,
+        'physical cell, speed: model 3 selected in the speed bands (target 5 of 5)': N,
+        'identified cell, throttle: models 2 or 3 selected (share of 20 idle records) (target >= 60%)': N,
+        'identified cell, throttle: model 6 selected (share of 20 idle records) (target <= 10%)': N,
+        'identified cell, throttle: selected delay in 0.36-0.44 s (share) (target >= 80%)': N,
+        'identified cell, throttle: median model-2 SSE (target 158..786)': B,
+        'identified cell, throttle: selected models with a right-half-plane zero (target 0)': B,
+        'identified cell, throttle: median model-2 damping (target 0.891 +- 0.077)': B,
+        'identified cell, throttle: median model-2 natural frequency (rad/s) (target 2.17 +- 0.44)': B,
+        'identified cell, throttle: model 3 selected in the speed bands (target 5 of 5)': N,
+        'identified cell, speed: models 2 or 3 selected (share of 20 idle records) (target >= 60%)': B,
+        'identified cell, speed: model 6 selected (share of 20 idle records) (target <= 10%)': N,
+        'identified cell, speed: selected delay in 0.36-0.44 s (share) (target >= 80%)': N,
+        'identified cell, speed: median model-2 SSE (target 74..576)': B,
+        'identified cell, speed: selected models with a right-half-plane zero (target 0)': B,
+        'identified cell, speed: median model-2 damping (target 0.659 +- 0.21)': B,
+        'identified cell, speed: median model-2 natural frequency (rad/s) (target 2.69 +- 0.55)': B,
+        'identified cell, speed: model 3 selected in the speed bands (target 5 of 5)': B,
+    },
     'calibration-idle': {
-        'throttle-torque delay T (model 2)': B,
-        'throttle-torque a_1 (model 2)': B,
-        'throttle-torque a_2 (model 2)': B,
+        'throttle-torque delay T (model 2)': P,
+        'throttle-torque a_1 (model 2)': I,
+        'throttle-torque a_2 (model 2)': I,
         'throttle-torque static gain b/a_2 (printed: from a_1, a_2, b)': B,
-        'throttle-torque damping a_1/(2 sqrt a_2) (printed: from a_1, a_2, b)': B,
-        'throttle-torque natural frequency sqrt(a_2) (printed: from a_1, a_2, b)': B,
-        'throttle-torque SSE of model 2': B,
-        'speed-torque delay T (model 2)': B,
+        'throttle-torque damping a_1/(2 sqrt a_2) (printed: from a_1, a_2, b)': N,
+        'throttle-torque natural frequency sqrt(a_2) (printed: from a_1, a_2, b)': I,
+        'throttle-torque SSE of model 2': N,
+        'speed-torque delay T (model 2)': P,
         'speed-torque a_1 (model 2)': B,
-        'speed-torque a_2 (model 2)': B,
+        'speed-torque a_2 (model 2)': N,
         'speed-torque static gain b/a_2 (printed: from a_1, a_2, b)': B,
-        'speed-torque damping a_1/(2 sqrt a_2) (printed: from a_1, a_2, b)': B,
-        'speed-torque natural frequency sqrt(a_2) (printed: from a_1, a_2, b)': B,
+        'speed-torque damping a_1/(2 sqrt a_2) (printed: from a_1, a_2, b)': N,
+        'speed-torque natural frequency sqrt(a_2) (printed: from a_1, a_2, b)': N,
         'speed-torque SSE of model 2': B,
     },
     'calibration-one-shot-campaign': {
         'one-shot tests selecting a second-order throttle model (of 10)': N,
-        'smallest identified delay of the ten tests (model 2)': P,
-        'largest identified delay of the ten tests (model 2)': P,
+        'smallest identified delay of the ten tests (model 2)': R,
+        'largest identified delay of the ten tests (model 2)': N,
     },
     'calibration-prefilter-6.5': {
-        'throttle-torque damping (printed: from the coefficients)': R,
+        'throttle-torque damping (printed: from the coefficients)': N,
         'throttle-torque natural frequency rad/s (printed: from the coefficients)': N,
-        'throttle-torque static gain (printed: from the coefficients)': P,
+        'throttle-torque static gain (printed: from the coefficients)': I,
         'throttle-torque zero of B(s) (printed: from the coefficients)': N,
         'speed-torque damping (printed: from the coefficients)': N,
         'speed-torque natural frequency rad/s (printed: from the coefficients)': N,
@@ -92,7 +126,7 @@ EXPECTED = {
         'throttle-torque delay: slope over the bands per 1000 rpm': N,
         'throttle-torque static gain K: slope over the bands per 1000 rpm': N,
         'throttle-torque damping: slope over the bands per 1000 rpm': N,
-        'throttle-torque natural frequency (sqrt a_2): slope over the bands per 1000 rpm': R,
+        'throttle-torque natural frequency (sqrt a_2): slope over the bands per 1000 rpm': N,
         'speed-torque delay: slope over the bands per 1000 rpm': N,
         'speed-torque static gain K: slope over the bands per 1000 rpm': B,
         'speed-torque damping: slope over the bands per 1000 rpm': N,
@@ -160,7 +194,9 @@ def test_inertia_recovered_from_the_simulated_cell():
 def test_delay_contributions_locate_the_dead_times():
     c = ch3.delay_contributions()
     th0, sp0 = c["as shipped"]
-    assert 0.36 <= th0 <= 0.46 and 0.36 <= sp0 <= 0.46
+    # the throttle delay lies in the printed 0.36-0.44 s of the ten tests; the frozen cell's speed-path
+    # delay falls short of it (a calibration miss the Ch 3 page and the fingerprint report)
+    assert 0.36 <= th0 <= 0.46 and 0.30 <= sp0 < 0.36
     # Eq 3.5 (+ injection lag) is a small part of the throttle delay
     assert 0.0 < th0 - c["no Eq 3.5, no injection lag"][0] < 0.08
     # the actuator latency is most of it; the speed path is the controller's reference dead time

@@ -15,7 +15,7 @@ from tuken.reproduce import ch5_controller_design as ch5
 from tuken.scorecard import ComparisonTable
 
 R, P, N = "reproduced", "consistent", "not reproduced"
-B = "by construction"
+B, I = "by construction", "inconclusive"
 
 # (source, item) -> status, per table
 EXPECTED = {
@@ -26,7 +26,7 @@ EXPECTED = {
         ('Eq 5.24', 'S: coefficient of z'): R,
         ('Eq 5.24', 'S: coefficient of z^0'): R,
         ('Eq 5.25', 'T: coefficient of z^2'): R,
-        ('Eq 5.25', 'T: coefficient of z'): N,
+        ('Eq 5.25', 'T: coefficient of z'): P,
         ('Eq 5.25', 'T: coefficient of z^0'): R,
     },
     'eq5.31-safe-feedforward': {

@@ -80,7 +80,7 @@ def test_fixed_controller_with_the_65_prefilter(short):
     never an exception; the report matches the completion state."""
     run = run_cycle("fixed", cycle=short, seed=0, progress=False, cell_options={"prefilter": 6.5})
     assert run.cell_info["prefilter_rad_s"] == 6.5
-    assert run.strategy_info["design_model"] == "nominal-cell"
+    assert run.strategy_info["design_model"] == "engine"
     if not run.completed:
         assert run.reasons == [run.stop_text]
 
@@ -132,6 +132,10 @@ def test_cli_run_json_on_the_cell(capsys):
     assert all(isinstance(v, float) for v in out["regression"].values())
     assert out["work_bhp_hr"] > 0 and out["completed"] is True
     assert (rc == 0) == (out["verdict"] == "VALID")
+    # the configuration the run used: the listing's estimator, tau 0.30 s, its observer rule
+    conf = out["configuration"]
+    assert conf["name"] == "listing" and conf["estimator"] == "pmf-1991" and conf["modified"] == []
+    assert conf["tau_s"] == 0.30 and conf["observer_rule"] == "listing"
 
 
 def test_results_cache_is_current():

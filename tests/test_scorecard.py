@@ -3,9 +3,12 @@ the on-disk cache, rounded reprs and borderline rows."""
 import json
 import math
 import re
+from dataclasses import replace
 
+import numpy as np
 import pytest
 
+from tuken.comparison import POWER_DEVIATION, POWER_PASS_MAX
 from tuken.reference import PrintedNumber
 from tuken.scorecard import (
     RULES,
@@ -62,16 +65,19 @@ def test_relative_tolerance_is_a_fraction_of_the_printed_magnitude():
     assert pn.status == "consistent"
     # a cell row (the SSE-ratio rows of Tables 6.1/6.3): 50 % of 10, consistent within twice
     cell = dict(kind="cell", relative=True)
-    assert Comparison("x", "a", 10.0, 14.0, 0.5, **cell).status == "reproduced"
-    assert Comparison("x", "a", 10.0, 5.5, 0.5, **cell).status == "reproduced"
+    assert Comparison("x", "a", 10.0, 14.0, 0.5, **cell).rule_status == "reproduced"
+    assert Comparison("x", "a", 10.0, 5.5, 0.5, **cell).rule_status == "reproduced"
     assert Comparison("x", "a", 10.0, 4.0, 0.5, **cell).status == "not reproduced"   # beyond the cap of 5
     assert Comparison("x", "a", 10.0, 2.0, 0.3, **cell).status == "not reproduced"
-    assert Comparison("x", "a", 10.0, 14.0, 0.3, **cell).status == "consistent"
+    assert Comparison("x", "a", 10.0, 14.0, 0.3, **cell).rule_status == "consistent"
+    # a 50 % band passes a 20 % deviation: the power rule makes such rows inconclusive
+    assert Comparison("x", "a", 10.0, 14.0, 0.5, **cell).status == "inconclusive"
+    assert Comparison("x", "a", 10.0, 10.3, 0.05, **cell).status == "reproduced"
 
 
 def test_categorical_rows_need_an_exact_match():
     # a selected model number: 6 against a printed 5 is not "consistent", whatever the tolerance says
-    assert Comparison("T", "model", 5, 6, 0.5, kind="cell").status == "consistent"
+    assert Comparison("T", "model", 5, 6, 0.5, kind="cell").rule_status == "consistent"
     for kind in ("cell", "recomputed"):
         six = Comparison("T", "model", 5, 6.0, 0.5, kind=kind, categorical=True)
         assert six.status == "not reproduced" and six.consistent_bound is None and not six.borderline
@@ -104,12 +110,18 @@ def test_campaign_rule():
     assert far.status == "not reproduced"
     # not significant, but not small either: consistent
     mid = campaign_mean("T", "m", 1.00, 0.30, 1.20, 0.30, 10)
-    assert mid.welch[1] > 0.05 and abs(mid.welch[2]) > 0.5 and mid.status == "consistent"
+    assert mid.welch[1] > 0.05 and abs(mid.welch[2]) > 0.5 and mid.rule_status == "consistent"
+    # ... and a test that would still pass a 20 % deviation: inconclusive (the power rule)
+    assert mid.inconclusive and mid.status == "inconclusive"
     # a two-printed-sd window would have passed this (about 4.5 standard errors)
     old = campaign_mean("T", "m", 5.3, 0.15, 5.59, 0.15, 10)
     assert abs(old.deviation) < 2 * 0.15 and old.status == "not reproduced"
-    assert campaign_sd("T", "sd", 0.10, 0.11, 10).status == "reproduced"
+    assert campaign_sd("T", "sd", 0.10, 0.11, 10).rule_status == "reproduced"
     assert campaign_sd("T", "sd", 0.10, 0.40, 10).status == "not reproduced"
+    # an F test of ten against ten cannot see a 20 % larger standard deviation: inconclusive
+    assert campaign_sd("T", "sd", 0.10, 0.11, 10).status == "inconclusive"
+    # fewer than ten completed runs: inconclusive whatever the numbers
+    assert campaign_mean("T", "m", 1.00, 0.05, 1.005, 0.05, 9).status == "inconclusive"
 
 
 def test_monte_carlo_rule_and_cap():
@@ -119,6 +131,42 @@ def test_monte_carlo_rule_and_cap():
     wide = monte_carlo("T", "SSE", P("192"), 66.8, 200.0, 0.5)
     assert wide.abs_tolerance <= tolerance_cap(wide.printed) and wide.status == "not reproduced"
     assert "capped" in wide.reason
+    # at the cap a value 20 % off still passes: "reproduced" at the cap is inconclusive
+    capped_row = monte_carlo("T", "SSE", P("10.63"), 12.0, 8.0, 0.005, n_runs=100)
+    assert capped_row.rule_status == "reproduced" and capped_row.status == "inconclusive"
+    assert capped_row.pass_probability > 0.9
+
+
+def test_monte_carlo_borderline_is_two_standard_errors():
+    # bound 2 * 0.02 + 0.005 = 0.045; the mean of 100 runs has a standard error of 0.002
+    near = monte_carlo("T", "b1", P("0.55"), 0.55 - 0.046, 0.02, 0.005, n_runs=100)
+    far = monte_carlo("T", "b1", P("0.55"), 0.55 - 0.020, 0.02, 0.005, n_runs=100)
+    assert near.computed_se == pytest.approx(0.002) and near.borderline and not far.borderline
+    assert far.status == "reproduced" and far.possible_statuses == {"reproduced"}
+    assert {"reproduced", "consistent"} <= near.possible_statuses
+
+
+def test_readings_take_the_least_favourable_status():
+    a = Comparison("Table 4.2", "b1", P("0.70"), 0.702, 0.005, reading="N = 500")
+    b = Comparison("Table 4.2", "b1", P("0.70"), 0.760, 0.005, reading="N = 250", counted=False)
+    both = Comparison("Table 4.2", "b1", P("0.70"), 0.702, 0.005, reading="N = 500", readings=(b,))
+    assert a.status == "reproduced" and b.status == "not reproduced" and both.status == "not reproduced"
+    assert both.own_status == "reproduced"
+    back = Comparison.from_json(json.loads(json.dumps(both.to_json())))
+    assert back == both and back.readings[0].reading == "N = 250"
+    t = ComparisonTable("T", [both, b])
+    assert sum(t.counts().values()) == 1            # the uncounted reading is not counted
+
+
+def test_range_claims_are_scored_as_ranges():
+    inside = Comparison("Section 6.1", "zero", None, 0.55, 0.0, printed_range=(P("0.3"), P("0.8")))
+    edge = Comparison("Section 6.1", "zero", None, 0.86, 0.0, printed_range=(P("0.3"), P("0.8")))
+    out = Comparison("Section 6.1", "zero", None, 0.0, 0.0, printed_range=(P("0.3"), P("0.5")))
+    assert inside.deviation == 0 and inside.status == "reproduced"
+    assert edge.deviation == pytest.approx(0.06) and edge.status == "not reproduced"
+    assert out.status == "not reproduced" and out.deviation == pytest.approx(-0.3)
+    back = Comparison.from_json(json.loads(json.dumps(inside.to_json())))
+    assert back == inside and back.printed_range[0].text == "0.3"
 
 
 def test_borderline_rows_accept_two_statuses():
@@ -176,23 +224,132 @@ def test_no_tolerance_exceeds_half_the_printed_magnitude(card):
 
 def test_by_construction_rows_are_marked(card):
     bc = {(n, i) for n, t in card.groups.items() for i, r in enumerate(t) if r.status == "by construction"}
-    for must in [("calibration-prefilter-6.5", 6), ("calibration-speed-bands", 5), ("eq5.31-safe-feedforward", 2),
-                 ("eq5.31-safe-feedforward", 3), ("eq6.2-6.6-6.11-desired", 0), ("sec5.1-cycle", 0),
-                 ("eq4.35", 6), ("eq4.35", 9), ("calibration-idle", 0)]:
+    for must in [("eq5.31-safe-feedforward", 2), ("eq5.31-safe-feedforward", 3), ("eq6.2-6.6-6.11-desired", 0),
+                 ("sec5.1-cycle", 0), ("eq4.35", 6), ("eq4.35", 9), ("eq6.1-6.10-plants", 1), ("table6.13-fixed", 0),
+                 ("table6.1-model1", 0)]:
         assert must in bc, must
 
 
-def test_two_totals_cover_every_row(card):
+def test_calibration_rows_that_miss_their_target_say_so(card):
+    """A calibration row is by construction only when it meets its target (reproduced by its rule);
+    one that misses it is a calibration failure, scored by its rule and listed on the page."""
+    from tuken.reproduce._rules import BY_CONSTRUCTION
+    for name, marks in BY_CONSTRUCTION.items():
+        if not name.startswith("calibration") or name not in card.groups:
+            continue
+        rows = card.groups[name].rows
+        for i in (range(len(rows)) if None in marks else marks):
+            r = rows[i]
+            if r.by_construction:
+                assert replace(r, by_construction=False).rule_status == "reproduced", (name, i)
+            else:
+                assert "calibration failure" in r.reason and r.status != "reproduced", (name, i)
+    assert all(r.status != "reproduced" for r in card.calibration_failures())
+
+
+def test_a_delay_at_the_end_of_the_search_grid_is_by_construction():
+    from tuken.reproduce._rules import classify
+    t = classify("x", ComparisonTable("T", [Comparison("Table 6.1", "model 1: delay T_f", P("0.60"), 0.6, 0.005),
+                                            Comparison("Table 6.1", "model 2: delay T_f", P("0.40"), 0.4, 0.005)]))
+    assert [r.status for r in t] == ["by construction", "reproduced"]
+
+
+def test_two_totals_cover_every_counted_row(card):
     tot = card.totals()
     assert set(tot) == set(TOTALS)
-    assert sum(sum(c.values()) for c in tot.values()) == sum(len(t) for t in card.groups.values())
-    assert sum(card.counts().values()) == sum(len(t) for t in card.groups.values())
+    counted = sum(1 for t in card.groups.values() for r in t if r.counted)
+    assert sum(sum(c.values()) for c in tot.values()) == counted == len(card.counted_rows())
+    assert sum(card.counts().values()) == counted
     for c in tot.values():
         assert set(c) == set(STATUSES)
     md = card.to_markdown()
     assert all(name in md for name in TOTALS)
     assert all(r.status != "reproduced" for r in card.not_reproduced())
     assert set(RULES) == {k for kinds in TOTALS.values() for k in kinds}
+
+
+def test_no_two_counted_rows_share_a_source_key(card):
+    """One printed number, one row: every counted row has its own source key."""
+    shared = card.shared_keys()
+    assert not shared, "\n".join(f"{k}: {v}" for k, v in shared.items())
+    # every declared reading points at a counted row that lists it
+    ids = card.ids()
+    for rid, r in ids.items():
+        if not r.counted and r.reason.startswith("counted once, as "):
+            primary = ids[r.reason.split("counted once, as ", 1)[1].split(";", 1)[0]]
+            assert primary.counted and primary.source_key == r.source_key
+            assert any(x.item == r.item and x.computed == r.computed for x in primary.readings), rid
+
+
+def test_the_source_key_test_can_fail(card):
+    """Without the merge of readings, Table 4.2's two record lengths share their keys."""
+    unmerged = Scorecard({n: ComparisonTable(t.title, tuple(replace(r, counted=True, readings=()) for r in t), t.note)
+                          for n, t in card.groups.items() if n.startswith("table4.2")})
+    shared = unmerged.shared_keys()
+    assert len(shared) == 60 and all(len(v) == 2 for v in shared.values())
+
+
+def test_the_totals_count_each_printed_number_once(card):
+    """The rows the issue found counted twice are one counted row each, their readings listed."""
+    ids = card.ids()
+    for i in range(60):
+        assert not ids[f"table4.2-monte-carlo-N250#{i}"].counted
+        assert len(ids[f"table4.2-monte-carlo#{i}"].readings) >= 1
+    for i in range(5):
+        assert not ids[f"table4.3-monte-carlo#{i}"].counted
+    for i in range(10):
+        assert not ids[f"errata-table3.1-si-units#{i}"].counted
+    assert not ids["eq5.31-safe-feedforward#0"].counted and ids["eq4.35#4"].places == ("Eq 4.35 / ENGINE", "Eq 5.31")
+    assert all(not r.counted for r in card.groups["eq3.5-firing-delay"])    # a different quantity
+
+
+def _draws(row, sign, n, rng):
+    """Re-scorings of ``row`` by its own rule when the truth is 20 % (power_deviation) off the
+    printed value, drawn as the rule's own noise model: the deviation 'd' that the row would see."""
+    delta = sign * row.power_deviation
+    if row.kind == "campaign":
+        p = float(row.printed)
+        if row.statistic == "sd":
+            s1 = p * np.sqrt(rng.chisquare(row.n_printed - 1, n) / (row.n_printed - 1))
+            s2 = (p + delta) * np.sqrt(rng.chisquare(row.n_computed - 1, n) / (row.n_computed - 1))
+            return [replace(row, printed=a, computed=b, printed_sd=a, computed_sd=b).rule_status
+                    for a, b in zip(s1, s2)]
+        m1 = p + rng.normal(0, row.printed_sd / np.sqrt(row.n_printed), n)
+        m2 = p + delta + rng.normal(0, row.computed_sd / np.sqrt(row.n_computed), n)
+        return [replace(row, printed=a, computed=b).rule_status for a, b in zip(m1, m2)]
+    if row.printed_range is not None:
+        lo, hi = (float(v) for v in row.printed_range)
+        edge = hi if sign > 0 else lo
+        return [replace(row, computed=edge + sign * POWER_DEVIATION * abs(edge)).rule_status]
+    base = float(row.printed) + delta
+    if row.computed_se:
+        return [replace(row, computed=x).rule_status for x in base + rng.normal(0, row.computed_se, n)]
+    return [replace(row, computed=base, fixed_status=None).rule_status if row.fixed_status is None
+            else ("reproduced" if abs(delta) <= max(row.abs_tolerance, row.consistent_bound or 0) else "not")]
+
+
+def test_the_power_rule_holds_for_every_row(card):
+    """No row is reproduced or consistent whose test could not fail: re-scored by its own rule with
+    the truth 20 % off the printed value (both sides), it would pass in at most about 20 % of draws
+    (a simulation independent of :attr:`Comparison.pass_probability`)."""
+    rng = np.random.default_rng(0)
+    n = 300
+    bad, checked = [], 0
+    for rid, row in card.ids().items():
+        for r in (row,) + row.readings:
+            if r.status not in ("reproduced", "consistent") or r.power_deviation is None:
+                continue
+            checked += 1
+            rate = max(np.mean([s in ("reproduced", "consistent") for s in _draws(r, sign, n, rng)])
+                       for sign in (-1, 1))
+            if rate > POWER_PASS_MAX + 0.1:
+                bad.append(f"{rid}: {r.item}: {r.status}, passes {rate:.0%} of 20 %-off draws")
+    assert checked > 50
+    assert not bad, "\n".join(bad)
+    # and the other way: every inconclusive row is one the rule flags
+    for rid, row in card.ids().items():
+        if row.own_status == "inconclusive":
+            assert row.inconclusive, rid
 
 
 def test_cache_round_trip(card, tmp_path, monkeypatch):

@@ -21,10 +21,10 @@ def test_shared_reason_once_details_per_row_and_ids_in_provenance():
     text = _visible(html)
     assert text.count("tau = 0.30 s") == 1                       # the shared reason, once
     assert "rounding band 2..3" in text and "a misprint" in text  # row detail and footnote
-    assert not re.search(r"\b(F1|F2|F4|S18)\b", text)             # ids only in Provenance
-    assert "Provenance" in html and "S18" in html
+    assert not re.search(r"\b(F1|F2|F4|S18)\b", text)             # ids only for maintainers,
+    assert "<!-- provenance" in html and "S18" in html             # in an HTML comment
     assert html.count("tk-badge") == 5 and "not reproduced" in html and "reproduced" in html
-    assert "<details" in html and "<th>Δ</th>" in html and "tk-scroll" in html
+    assert "<th>Δ</th>" in html and "tk-scroll" in html
 
 
 def test_long_tables_are_collapsed_behind_a_summary_line():
@@ -41,4 +41,6 @@ def test_split_provenance():
     assert split_provenance("ENGINE's plant (finding F6).") == ("ENGINE's plant.", ["F6"])
     assert split_provenance("observer (F2, F6) here") == ("observer here", ["F2", "F6"])
     assert split_provenance("see Eq 6.1 and Fig 6.4") == ("see Eq 6.1 and Fig 6.4", [])
+    assert split_provenance("falls with speed (finding 2); in the cell") == ("falls with speed; in the cell",
+                                                                              ["finding 2"])
     assert split_provenance("(ZOH gives 0.0865; F6) x") == ("(ZOH gives 0.0865) x", ["F6"])

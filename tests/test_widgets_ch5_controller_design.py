@@ -181,3 +181,17 @@ def test_panels_redrawn_after_a_limit_change_match_a_full_redraw():
     b = np.asarray(Image.open(io.BytesIO(fresh.png())), float)
     assert a.shape == b.shape
     assert np.mean(np.abs(a - b) > 40) < 2e-3
+
+
+def test_busy_indicator_shows_while_the_callback_runs():
+    """The line above the figure says "updating" during the callback and is empty after it."""
+    from tuken.widgets import _common
+    from tuken.widgets.ch5_controller_design import design_widget
+
+    w = design_widget()
+    seen = []
+    w.busy.widget.observe(lambda ch: seen.append(ch["new"]), "value")
+    slider = {c.description: c for c in w.children if hasattr(c, "value") and c.description}["observer a_o"]
+    slider.value = 0.2
+    assert seen and seen[0] == _common.BUSY_HTML and seen[-1] == ""
+    assert w.busy.widget.value == "" and w.children[-1] is w.out

@@ -40,14 +40,17 @@ def test_strategy_and_seed_sliders_rerun_the_cycle(widget):
     assert widget.result.strategy == "fixed" and widget.result.n_fallbacks == 0
 
 
-def test_prefilter_toggle_worsens_torque_r2(widget):
+def test_prefilter_toggle_reruns_on_the_other_cell(widget):
     c = controls(widget)
     c["strategy"].value = "one-shot"
     c["seed"].value = 0
-    base = widget.result.items["torque_r2"]
+    base = widget.result
     c["prefilter rad/s"].value = 6.5
     wide = widget.result
-    assert wide.prefilter_rad_s == 6.5 and wide.items["torque_r2"] < base - 0.02
+    assert wide.prefilter_rad_s == 6.5 and base.prefilter_rad_s == 1.45
+    assert not np.allclose(wide.torque_ftlb, base.torque_ftlb, equal_nan=True)
+    # the widget runs the listing's configuration and says so
+    assert "estimator pmf-1991" in wide.configuration and "tau 0.30 s" in wide.configuration
     c["prefilter rad/s"].value = 1.45
 
 

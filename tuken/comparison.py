@@ -55,10 +55,12 @@ from dataclasses import dataclass, replace
 
 from .reference import format_value as _fmt
 
-__all__ = ["Comparison", "ComparisonTable", "STATUSES", "KINDS", "RULES", "TOTALS",
+__all__ = ["Comparison", "ComparisonTable", "STATUSES", "KINDS", "RULES", "COMMON_RULES", "TOTALS",
            "tolerance_cap", "capped", "welch", "campaign_mean", "campaign_sd", "monte_carlo", "render_html"]
 
-STATUSES = ("reproduced", "consistent", "not reproduced", "by construction")
+STATUSES = ("reproduced", "consistent", "inconclusive", "not reproduced", "by construction")
+#: from most to least favourable: a row read in several ways takes its least favourable reading's status
+_RANK = {"reproduced": 0, "consistent": 1, "inconclusive": 2, "not reproduced": 3}
 KINDS = ("recomputed", "monte-carlo", "campaign", "cell")
 
 #: the scoring rule of each kind of evidence (shown on the scorecard page)
@@ -77,6 +79,32 @@ RULES = {
             "test-to-test scatter (or the stated band); consistent = within twice; otherwise not reproduced. "
             "Categorical outcomes (a selected model, a significance verdict): exact match or not reproduced",
 }
+
+#: the rules every kind shares (shown on the scorecard page beside :data:`RULES`)
+COMMON_RULES = {
+    "one printed number, one row": "every row carries a source key (the table or equation, its row and column, "
+                                   "or the places where a constant is printed); a number read in more than one "
+                                   "defensible way (an unstated record length, a conversion from either of two "
+                                   "printed inputs) or printed in more than one place is one counted row with its "
+                                   "readings listed, and its status is the least favourable of its readings "
+                                   "(reproduced only if it is reproduced under every reading); the totals count "
+                                   "rows, not readings",
+    "inconclusive (the power rule)": "a row is inconclusive when its test could not fail: when a value 20 % of the "
+                                     "printed value away from it (one unit of the last digit for a printed zero; "
+                                     "20 % outside a printed range) would still be scored reproduced or consistent "
+                                     "with probability above 20 %. That covers Monte Carlo rows whose scatter is "
+                                     "wide, campaign rows whose Welch or F test has too little power, and campaign "
+                                     "rows over fewer than ten completed runs. An inconclusive row is never counted "
+                                     "as reproduced or consistent",
+    "borderline": "a Monte Carlo row is borderline when its distance to a status boundary (or the power rule's "
+                  "decision) is within two Monte Carlo standard errors; other rows when their deviation sits "
+                  "within numerical noise of a bound or is known to flip with the BLAS kernel",
+    "range claims": "a printed range (\"between 0.3 and 0.8\") is reproduced when the computed value lies inside "
+                    "it, within half a unit of its printed digits; consistent within the row's reach outside it",
+}
+
+#: power rule: the relative deviation a test must be able to detect, and the largest pass probability
+POWER_DEVIATION, POWER_PASS_MAX, MIN_RUNS = 0.2, 0.2, 10
 
 #: the two totals of the scorecard and the kinds each one counts
 TOTALS = {"recomputed from the dissertation's printed inputs": ("recomputed", "monte-carlo"),
@@ -148,6 +176,50 @@ def _f_test(s1: float, n1: int, s2: float, n2: int) -> float:
     return float(min(p, 1.0))
 
 
+def _within(d: float, bound: float) -> bool:
+    """|d| <= bound up to floating-point noise (relative to the bound; 1e-15 for a zero bound)."""
+    return abs(d) <= (bound * (1 + 1e-12) if bound > 0 else 1e-15)
+
+
+def _normal_pass(delta: float, bound: float, se: float) -> float:
+    """P(|delta + se Z| <= bound), Z standard normal (se = 0: 1 or 0)."""
+    if se <= 0:
+        return 1.0 if _within(delta, bound) else 0.0
+    from scipy import stats
+    return float(stats.norm.cdf((bound - delta) / se) - stats.norm.cdf((-bound - delta) / se))
+
+
+def _campaign_pass_probability(row, delta: float) -> float:
+    """Probability that a campaign row whose true mean (or sd) is ``delta`` from the printed one is
+    still scored reproduced or consistent: Welch test with the row's sds and run counts (t
+    noncentral with ``delta / se``; *not reproduced* needs p < 0.05 and |effect| >= 0.8); F test of
+    the variances at a ratio 1 +- 20 % (*not reproduced* needs p < 0.01)."""
+    from scipy import stats
+    n1, n2 = row.n_printed, row.n_computed
+    if n1 < 2 or n2 < 2:
+        return 1.0
+    if row.statistic == "sd":
+        p = float(row.printed)
+        lo = stats.f.ppf(P_SD_NOT / 2, n2 - 1, n1 - 1)
+        hi = stats.f.ppf(1 - P_SD_NOT / 2, n2 - 1, n1 - 1)
+        out = 0.0
+        for ratio in (1 + delta / p, max(1 - delta / p, 1e-9)) if p > 0 else ():
+            r2 = ratio ** 2          # F = (s2/s1)^2 ~ ratio^2 F(n2-1, n1-1)
+            out = max(out, float(stats.f.cdf(hi / r2, n2 - 1, n1 - 1) - stats.f.cdf(lo / r2, n2 - 1, n1 - 1)))
+        return out
+    s1, s2 = float(row.printed_sd), float(row.computed_sd)
+    v1, v2 = s1 ** 2 / n1, s2 ** 2 / n2
+    if v1 + v2 == 0:
+        return 0.0
+    se = math.sqrt(v1 + v2)
+    df = (v1 + v2) ** 2 / (v1 ** 2 / (n1 - 1) + v2 ** 2 / (n2 - 1))
+    pooled = math.sqrt(0.5 * (s1 ** 2 + s2 ** 2))
+    c = max(float(stats.t.ppf(1 - P_SIGNIFICANT / 2, df)), EFFECT_LARGE * pooled / se)
+    ncp = delta / se
+    fail = float(stats.nct.sf(c, df, ncp) + stats.nct.cdf(-c, df, ncp))
+    return 1.0 - fail
+
+
 @dataclass(frozen=True, repr=False)
 class Comparison:
     """One reproduced item: printed against computed.
@@ -182,8 +254,19 @@ class Comparison:
     borderline_reason: str = ""
     alt_status: str | None = None
     categorical: bool = False
+    key: str = ""                      # machine-readable source key (default: source :: item)
+    counted: bool = True               # False: a reading of a row counted elsewhere (see ``reason``)
+    reading: str = ""                  # which reading of the printed number this row is
+    readings: tuple = ()               # other readings of the same printed number (Comparisons)
+    places: tuple = ()                 # every place the printed number appears
+    computed_se: float | None = None   # Monte Carlo standard error of ``computed`` (mean of n runs)
+    printed_range: tuple | None = None  # (low, high) of a printed range claim
 
     def __post_init__(self):
+        object.__setattr__(self, "readings", tuple(self.readings))
+        object.__setattr__(self, "places", tuple(self.places))
+        if self.printed_range is not None:
+            object.__setattr__(self, "printed_range", tuple(self.printed_range))
         if self.fixed_status is not None and self.fixed_status not in STATUSES:
             raise ValueError(f"status must be one of {STATUSES}, got {self.fixed_status!r}")
         if self.alt_status is not None and self.alt_status not in STATUSES:
@@ -194,8 +277,20 @@ class Comparison:
             raise ValueError(f"{self.item}: a campaign row needs printed_sd and computed_sd")
 
     @property
+    def source_key(self) -> str:
+        """The row's machine-readable source key: ``key`` if given, else ``"<source> :: <item>"``."""
+        return self.key or f"{self.source} :: {self.item}"
+
+    @property
     def deviation(self) -> float | None:
-        if self.printed is None or self.computed is None:
+        """computed - printed; for a printed range, the distance outside it (0 inside)."""
+        if self.computed is None:
+            return None
+        if self.printed_range is not None:
+            lo, hi = (float(v) for v in self.printed_range)
+            c = float(self.computed)
+            return c - hi if c > hi else (c - lo if c < lo else 0.0)
+        if self.printed is None:
             return None
         return self.computed - self.printed
 
@@ -219,6 +314,9 @@ class Comparison:
         if self.categorical:
             return 0.0
         tol = self.stated_tolerance
+        if self.printed_range is not None:
+            hus = [h for h in (_half_unit(v) for v in self.printed_range) if h is not None]
+            return max(hus) if hus else tol
         if self.kind == "recomputed":
             hu = _half_unit(self.printed)
             if hu is not None:
@@ -232,6 +330,8 @@ class Comparison:
         """The bound for *consistent* (absolute), or None if the rule has none."""
         if self.categorical:
             return None
+        if self.printed_range is not None:
+            return self.reach
         if self.kind == "recomputed":
             reach = self.reach
             if reach is None and self.stated_tolerance > self.abs_tolerance:
@@ -277,6 +377,24 @@ class Comparison:
     # ------------------------------------------------------------ the status
     @property
     def status(self) -> str:
+        """The row's status: :meth:`own_status` for one reading, else the least favourable over its
+        ``readings`` (:data:`COMMON_RULES`)."""
+        own = self.own_status
+        if not self.readings or own == "by construction":
+            return own
+        return max([own] + [r.own_status for r in self.readings], key=lambda s: _RANK.get(s, 0))
+
+    @property
+    def own_status(self) -> str:
+        """The status under this row's own reading: :meth:`rule_status` held to the power rule."""
+        st = self.rule_status
+        if st in ("reproduced", "consistent") and self.inconclusive:
+            return "inconclusive"
+        return st
+
+    @property
+    def rule_status(self) -> str:
+        """The status by the rule of the row's kind alone (before the power rule)."""
         if self.by_construction:
             return "by construction"
         if self.fixed_status is not None:
@@ -288,24 +406,91 @@ class Comparison:
             return "reproduced" if d == 0 else "not reproduced"
         if self.kind == "campaign":
             return self._campaign_status()
-        if abs(d) <= self.abs_tolerance * (1 + 1e-12) + 1e-15:
+        if _within(d, self.abs_tolerance):
             return "reproduced"
         second = self.consistent_bound
-        if second is not None and abs(d) <= second * (1 + 1e-12) + 1e-15:
+        if second is not None and _within(d, second):
             return "consistent"
         return "not reproduced"
+
+    # ------------------------------------------------------------ the power rule
+    @property
+    def power_deviation(self) -> float | None:
+        """The deviation the row's test must be able to detect: 20 % of |printed| (one printed unit
+        for a printed zero; for a range, 20 % of its nearer edge outside it).  None: no rule applies
+        (categorical rows, rows without a printed value)."""
+        if self.categorical or self.by_construction:
+            return None
+        if self.printed_range is not None:
+            return POWER_DEVIATION * min(abs(float(v)) for v in self.printed_range) or None
+        if self.printed is None:
+            return None
+        p = abs(float(self.printed))
+        if p == 0:
+            hu = _half_unit(self.printed)
+            return 2 * hu if hu else None
+        return POWER_DEVIATION * p
+
+    @property
+    def pass_probability(self) -> float | None:
+        """Probability that a value :attr:`power_deviation` away from the printed one would still be
+        scored reproduced or consistent by this row's rule (None when no rule applies)."""
+        delta = self.power_deviation
+        if delta is None:
+            return None
+        if self.kind == "campaign":
+            return _campaign_pass_probability(self, delta)
+        bound = max(self.abs_tolerance, self.consistent_bound or 0.0)
+        se = self.computed_se or 0.0
+        return _normal_pass(delta, bound, se)
+
+    @property
+    def inconclusive(self) -> bool:
+        """True when the row's test could not fail (:data:`COMMON_RULES`, the power rule)."""
+        if self.kind == "campaign" and self.n_computed < MIN_RUNS:
+            return True
+        p = self.pass_probability
+        return p is not None and p > POWER_PASS_MAX
+
+    def _mc_borderline(self) -> bool:
+        """A Monte Carlo row within two Monte Carlo standard errors of a status boundary, or of the
+        power rule's decision."""
+        d = self.deviation
+        if self.kind != "monte-carlo" or self.computed_se is None or d is None or not math.isfinite(d):
+            return False
+        n = max(int(self.n_computed), 2)
+        sd = self.computed_sd or 0.0
+        se_bound = 2.0 * sd / math.sqrt(2 * (n - 1))          # the bound is 2 sd (+ half a unit)
+        cap = tolerance_cap(self.printed)
+        bounds = [(self.abs_tolerance, se_bound if self.abs_tolerance < cap else 0.0)]
+        if self.consistent_bound is not None:
+            cb = self.consistent_bound
+            bounds.append((cb, 1.5 * se_bound if cb < cap else 0.0))
+        for b, sb in bounds:
+            if abs(abs(d) - b) <= 2.0 * math.hypot(self.computed_se, sb):
+                return True
+        delta = self.power_deviation
+        if delta is not None:
+            widest, sb = max(bounds)
+            decide = [_normal_pass(delta, max(widest + k * 2 * sb, 0.0), self.computed_se) > POWER_PASS_MAX
+                      for k in (-1, 1)]
+            if decide[0] != decide[1]:
+                return True
+        return False
 
     @property
     def borderline(self) -> bool:
         """True when the status could flip under numerical noise (see the module docstring)."""
         if self.borderline_reason:
             return True
+        if self._mc_borderline() or any(r.borderline for r in self.readings):
+            return True
         d = self.deviation
         if self.by_construction or self.fixed_status is not None or d is None or not math.isfinite(d):
             return False
         if self.categorical:
             return False                  # an exact match has no boundary to sit near
-        if self.kind == "campaign":
+        if self.kind == "campaign" or self.printed is None:
             return False
         p, c = float(self.printed), float(self.computed)
         if p.is_integer() and c.is_integer():
@@ -323,6 +508,24 @@ class Comparison:
             return frozenset({self.status, self.alt_status})
         # the statuses on both sides of the boundary: the deviation moved by twice the noise
         d = self.deviation
+        if self.readings:
+            out = set()
+            for r in (replace(self, readings=()),) + self.readings:
+                out |= r.possible_statuses
+            return frozenset(out)
+        if self.kind == "monte-carlo" and self.computed_se is not None:
+            # a Monte Carlo row within two standard errors of a boundary may land on either side of it:
+            # the statuses of the mean and of the bound moved by up to two standard errors
+            n = max(int(self.n_computed), 2)
+            rel_b = 1.0 / math.sqrt(2 * (n - 1))          # relative standard error of a standard deviation
+            out = set()
+            for k in (-2, -1, 0, 1, 2):
+                for f in (1 - 2 * rel_b, 1.0, 1 + 2 * rel_b):
+                    tol = min(self.tolerance * f, tolerance_cap(self.printed)) if not self.relative else self.tolerance
+                    r = replace(self, computed=float(self.computed) + k * self.computed_se, tolerance=tol,
+                                borderline_reason="")
+                    out.add(r.status)
+            return frozenset(out)
         scale = max(abs(float(self.printed)), abs(float(self.computed)), self.abs_tolerance, 1e-300)
         out = {self.status}
         for sign in (-1, 1):
@@ -340,7 +543,10 @@ class Comparison:
         return {"source": self.source, "item": self.item, "printed": self.printed,
                 "computed": self.computed, "deviation": self.deviation, "tolerance": self.abs_tolerance,
                 "consistent_bound": self.consistent_bound, "unit": self.unit, "kind": self.kind,
-                "status": self.status, "borderline": self.borderline, "reason": self.reason}
+                "status": self.status, "borderline": self.borderline, "reason": self.reason,
+                "key": self.source_key, "counted": self.counted, "inconclusive": self.inconclusive,
+                "readings": [{"reading": r.reading, "computed": r.computed, "status": r.own_status}
+                             for r in self.readings]}
 
     def to_json(self) -> dict:
         """A JSON-safe dict that :meth:`from_json` turns back into an equal row (printed text kept)."""
@@ -349,15 +555,26 @@ class Comparison:
             v = getattr(self, name)
             if name == "printed" and getattr(v, "text", None) is not None:
                 v = {"printed_text": v.text}
+            elif name == "readings":
+                v = [r.to_json() for r in v]
+            elif name == "printed_range" and v is not None:
+                v = [{"printed_text": x.text} if getattr(x, "text", None) is not None else x for x in v]
+            elif name == "places":
+                v = list(v)
             d[name] = v
         return d
 
     @classmethod
     def from_json(cls, d: dict) -> Comparison:
+        from .reference import PrintedNumber
         d = dict(d)
         if isinstance(d.get("printed"), dict):
-            from .reference import PrintedNumber
             d["printed"] = PrintedNumber(d["printed"]["printed_text"])
+        if d.get("readings"):
+            d["readings"] = tuple(cls.from_json(r) for r in d["readings"])
+        if d.get("printed_range") is not None:
+            d["printed_range"] = tuple(PrintedNumber(x["printed_text"]) if isinstance(x, dict) else x
+                                       for x in d["printed_range"])
         return cls(**d)
 
     def _cells(self) -> tuple:
@@ -365,8 +582,16 @@ class Comparison:
         second = self.consistent_bound
         tol = _fmt(self.abs_tolerance, 2) + (f" / {_fmt(second, 2)}" if second is not None else "")
         status = self.status + (" (borderline)" if self.borderline else "")
-        return (self.source, self.item, _fmt(self.printed) + u, _fmt(self.computed) + u,
-                _fmt(self.deviation, 3), tol, status, self.reason)
+        printed = (f"{_fmt(self.printed_range[0])}-{_fmt(self.printed_range[1])}" if self.printed_range is not None
+                   else _fmt(self.printed)) + u
+        reason = self.reason
+        if self.readings:
+            reason += "; readings: " + "; ".join(
+                f"{r.reading or 'this one'}: {_fmt(r.computed)} {r.own_status}" for r in (self,) + self.readings)
+        if not self.counted:
+            status += " (not counted)"
+        return (self.source, self.item, printed, _fmt(self.computed) + u,
+                _fmt(self.deviation, 3), tol, status, reason)
 
     def __repr__(self) -> str:
         s, i, p, c, d, t, st, r = self._cells()
@@ -376,8 +601,8 @@ class Comparison:
 
 
 _HEAD = ("source", "item", "printed", "computed", "deviation", "tolerance / consistent", "status", "reason")
-_COLORS = {"reproduced": "#1a7f37", "consistent": "#9a6700", "not reproduced": "#cf222e",
-           "by construction": "#57606a"}
+_COLORS = {"reproduced": "#1a7f37", "consistent": "#9a6700", "inconclusive": "#6e40c9",
+           "not reproduced": "#cf222e", "by construction": "#57606a"}
 
 
 @dataclass(frozen=True, repr=False)
@@ -398,9 +623,11 @@ class ComparisonTable:
         return len(self.rows)
 
     def counts(self) -> dict[str, int]:
+        """Rows per status (rows counted elsewhere, ``counted=False``, left out)."""
         out = {s: 0 for s in STATUSES}
         for r in self.rows:
-            out[r.status] += 1
+            if r.counted:
+                out[r.status] += 1
         return out
 
     def to_json(self) -> dict:
@@ -456,12 +683,18 @@ def campaign_sd(source, item, printed_sd, computed_sd, n_computed, n_printed: in
                       computed_sd=computed_sd, n_printed=n_printed, n_computed=n_computed, statistic="sd", **kw)
 
 
-def monte_carlo(source, item, printed, mean, sd, half_unit: float, **kw) -> Comparison:
+def monte_carlo(source, item, printed, mean, sd, half_unit: float, n_runs: int | None = None, **kw) -> Comparison:
     """A Monte Carlo row: tolerance two of our standard deviations plus half a printed unit, capped.
 
     Where the cap (half the printed magnitude) binds, the reason says so: our Monte Carlo scatter
-    is then too wide to confirm the printed value at all.
+    is then too wide to confirm the printed value at all, and the power rule makes the row
+    *inconclusive*.  ``n_runs`` (the number of seeds behind ``mean``) gives the Monte Carlo
+    standard error ``sd / sqrt(n_runs)`` that the borderline rule and the power rule use.
     """
+    if n_runs is not None:
+        kw.setdefault("computed_sd", float(sd))
+        kw.setdefault("n_computed", int(n_runs))
+        kw.setdefault("computed_se", float(sd) / math.sqrt(n_runs))
     tol = 2.0 * sd + half_unit
     cap = tolerance_cap(printed)
     reason = kw.pop("reason", "")

@@ -38,6 +38,7 @@ from .comparison import (  # noqa: F401  (the rows and their rules, re-exported)
 )
 from .memo import cache_dir, cached, source_hash
 from .reproduce import MODULES, all_tables
+from .reproduce._rules import merge_readings
 from .tables import scorecard_html
 
 __all__ = ["Comparison", "ComparisonTable", "Scorecard", "STATUSES", "KINDS", "RULES", "TOTALS",
@@ -55,7 +56,7 @@ class Scorecard:
     @classmethod
     def collect(cls, modules=None) -> Scorecard:
         """Run every registered reproduction (minutes; :func:`collect_cached` reuses a stored run)."""
-        return cls(all_tables(modules or MODULES))
+        return cls(merge_readings(all_tables(modules or MODULES)))
 
     @classmethod
     def cached(cls, refresh: bool = False) -> Scorecard:
@@ -63,20 +64,57 @@ class Scorecard:
         return collect_cached(refresh)
 
     def all_rows(self) -> list[Comparison]:
+        """Every row, counted or not (a row ``counted=False`` is a reading of a counted one)."""
         return [r for t in self.groups.values() for r in t]
+
+    def counted_rows(self) -> list[Comparison]:
+        """The rows the totals count: one per printed number."""
+        return [r for r in self.all_rows() if r.counted]
+
+    def ids(self) -> dict[str, Comparison]:
+        """``{"group#index": row}`` over every row."""
+        return {f"{g}#{i}": r for g, t in self.groups.items() for i, r in enumerate(t)}
 
     def counts(self) -> dict[str, int]:
         out = {s: 0 for s in STATUSES}
-        for r in self.all_rows():
+        for r in self.counted_rows():
             out[r.status] += 1
         return out
 
     def totals(self) -> dict[str, dict[str, int]]:
-        """The two totals (:data:`TOTALS`), each with its counts by status."""
+        """The two totals (:data:`TOTALS`), each with its counts by status (counted rows only)."""
         out = {name: {s: 0 for s in STATUSES} for name in TOTALS}
-        for r in self.all_rows():
+        for r in self.counted_rows():
             out[r.total][r.status] += 1
         return out
+
+    def shared_keys(self) -> dict[str, list[str]]:
+        """Source keys that more than one counted row carries (``{key: [ids]}``; empty when every
+        printed number is counted once)."""
+        seen: dict[str, list[str]] = {}
+        for rid, r in self.ids().items():
+            if r.counted:
+                seen.setdefault(r.source_key, []).append(rid)
+        return {k: v for k, v in seen.items() if len(v) > 1}
+
+    def select(self, *prefixes: str) -> Scorecard:
+        """The groups whose names start with one of ``prefixes`` (``card.select("table4", "eq4")``)."""
+        return Scorecard({n: t for n, t in self.groups.items() if n.startswith(prefixes)})
+
+    def uncounted(self) -> ComparisonTable:
+        """Rows that are not counted: readings of a counted row, or evidence that is not a reproduction."""
+        return ComparisonTable("Rows shown but not counted (readings of a counted row, or evidence)",
+                               tuple(r for r in self.all_rows() if not r.counted))
+
+    def inconclusive(self) -> ComparisonTable:
+        return ComparisonTable("Items whose test could not fail (inconclusive)",
+                               tuple(r for r in self.counted_rows() if r.status == "inconclusive"))
+
+    def calibration_failures(self) -> ComparisonTable:
+        """Calibration rows of the cell that miss their target (labelled so in their reason)."""
+        return ComparisonTable("Calibration targets the cell misses",
+                               tuple(r for g, t in self.groups.items() if g.startswith("calibration")
+                                     for r in t if "calibration failure" in r.reason))
 
     def borderline(self) -> ComparisonTable:
         return ComparisonTable("Items whose status sits on its boundary",
@@ -106,7 +144,7 @@ class Scorecard:
         return scorecard_html(self.rows(), self.totals())
 
     def not_reproduced(self) -> ComparisonTable:
-        rows = [r for r in self.all_rows() if r.status not in ("reproduced", "by construction")]
+        rows = [r for r in self.counted_rows() if r.status not in ("reproduced", "by construction")]
         return ComparisonTable("Items not (fully) reproduced", tuple(rows))
 
     def by_construction(self) -> ComparisonTable:
@@ -139,3 +177,38 @@ def collect_cached(refresh: bool = False) -> Scorecard:
     a collection after the chapter notebooks reads most of its tables back.
     """
     return cached(cache_path(), Scorecard.collect, Scorecard.to_json, Scorecard.from_json, refresh)
+
+
+# ----------------------------------------------------------------------------- the full-size run
+def main(argv=None) -> int:
+    """``python -m tuken.scorecard [--refresh]``: the whole scorecard at full size, one command.
+
+    Collects every row (cached, :func:`collect_cached`), scores every Monte Carlo group again with
+    the second, disjoint seed set (:func:`tuken.reproduce.ch4_parameter_estimation.second_seed_set_tables`)
+    and prints the totals, the counts of inconclusive and borderline rows, and how many statuses
+    the second seed set changes outside the borderline rows (0 when the size settles them).
+    """
+    import argparse
+    ap = argparse.ArgumentParser(prog="python -m tuken.scorecard", description=main.__doc__.splitlines()[0])
+    ap.add_argument("--refresh", action="store_true", help="compute everything again (and rewrite the cache)")
+    a = ap.parse_args(argv)
+    from .memo import refreshing
+    from .reproduce import ch4_parameter_estimation as ch4
+    card = collect_cached(refresh=a.refresh)
+    if a.refresh:
+        with refreshing():
+            second = ch4.second_seed_set_tables()
+    else:
+        second = ch4.second_seed_set_tables()
+    for name, c in card.totals().items():
+        print(f"{name}: {sum(c.values())} rows: " + ", ".join(f"{n} {s}" for s, n in c.items()))
+    print(f"inconclusive: {len(card.inconclusive())}; borderline: {len(card.borderline())}; "
+          f"not counted (readings, evidence): {len(card.uncounted())}")
+    changed = sum(1 for name, t2 in second.items() for r1, r2 in zip(card.groups[name], t2)
+                  if not (r1.borderline or r2.borderline) and r1.own_status != r2.own_status)
+    print(f"second seed set ({len(ch4.MC_SEEDS_SECOND)} seeds): {changed} statuses change outside the borderline rows")
+    return 1 if changed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

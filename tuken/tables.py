@@ -51,10 +51,9 @@ def _split_detail(reason: str) -> tuple[str, str]:
 def _provenance(ids: list[str]) -> str:
     if not ids:
         return ""
-    uniq = ", ".join(dict.fromkeys(ids))
-    return ('<details class="tk-prov"><summary>Provenance</summary><p>Engineering notes '
-            f"behind this table (errata page and the project's findings files): {html.escape(uniq)}."
-            "</p></details>")
+    # for maintainers only: an HTML comment, which no reader of the book or of JupyterLab sees
+    uniq = ", ".join(dict.fromkeys(ids)).replace("--", "- -")
+    return f"<!-- provenance (engineering notes): {html.escape(uniq)} -->"
 
 
 def _summary(counts: dict) -> str:

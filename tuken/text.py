@@ -73,6 +73,8 @@ _NOTE_LIST = _NOTE_IDS + r"(?:\s*(?:,|and)\s*" + _NOTE_IDS + r")*"
 _NOTE_REF = re.compile(r"\s*\((?:see |cf\. )?(?:findings? )?" + _NOTE_LIST + r"\)"       # (finding F6), (F2, F6)
                    + r"|\s*[;,]\s*(?:findings? )?" + _NOTE_LIST + r"(?=\))"            # (...; F6)
                    + r"|\s*\bfindings? " + _NOTE_LIST
+                   # a numbered finding of a findings file: (finding 2), (finding 4 of `book/...`)
+                   + r"|\s*\((?:see )?findings? \d{1,2}(?: of `?[\w/.]+`?)?\)"
                    # transcription line numbers of the dissertation text: (line 1876), (l. 1416, 1454)
                    + r"|\s*\((?:text |transcription )?(?:lines?|l\.) ?\d+(?:\s*[-–,]\s*\d+)*\)")
 #: a line of a notebook that says where a finding is recorded (``tools/provenance.py``)
@@ -126,9 +128,10 @@ def split_line_refs(text: str) -> tuple[str, list[str]]:
 
 
 def provenance_html(refs) -> str:
-    """A closed Provenance dropdown listing where in the transcription things were read ('' if none)."""
+    """Where in the transcription things were read, for maintainers: an HTML comment that no reader
+    sees ('' if none; the transcription is not published, so its line numbers mean nothing to a
+    reader)."""
     refs = list(dict.fromkeys(r for r in refs if r))
     if not refs:
         return ""
-    return ('<details class="tk-prov"><summary>Provenance</summary><p>Transcription references: '
-            + html.escape("; ".join(refs)) + "</p></details>")
+    return "<!-- transcription references: " + html.escape("; ".join(refs)).replace("--", "- -") + " -->"

@@ -26,11 +26,11 @@ def add_parser(subparsers):
     p.add_argument("--seed", type=int, default=0, help="noise seed")
     p.add_argument("--speed", type=float, default=1200.0, help="base speed, rpm (IDENT: 1200)")
     p.add_argument("--no-turbo", action="store_true", help="turbocharger removed (Section 6.6)")
-    p.add_argument("--method", default="pmf", choices=("pmf", "pmf-1991", "srivc"),
-                   help="estimator of tuken.ident.identify_step: pmf (default), pmf-1991 (the listing) or srivc")
-    p.add_argument("--criterion", default="sse", choices=("sse", "bic", "aicc", "aic", "yic"),
-                   help="selection among the six models: sse (the listing's least SSE, default), bic, aicc, "
-                        "aic or yic")
+    p.add_argument("--config", choices=("listing", "robust"), default="listing",
+                   help="the configuration whose estimator identifies the records: listing (default: pmf-1991, "
+                        "IDENT/parest/tmodel1-6 to the letter) or robust (pmf)")
+    p.add_argument("--method", default=None, choices=("pmf", "pmf-1991", "srivc"),
+                   help="identification method of tuken.ident.identify_step instead of the configuration's")
     p.add_argument("--cell", choices=("physical", "identified"), default="physical",
                    help="simulated cell: the physical model (default) or the dissertation's identified models")
     p.add_argument("--json", action="store_true", help="print JSON instead of tables")
@@ -47,12 +47,19 @@ def _cand(c) -> dict:
 
 
 def run_identification(prefilter: float = 1.45, seed: int = 0, speed_rpm: float = 1200.0, turbocharged: bool = True,
-                       method: str = "pmf", cell: str = "physical", criterion: str = "sse"):
+                       method: str | None = None, cell: str = "physical", config: str = "listing",
+                       criterion: str | None = None):
     """Run the step tests and identify them; returns ``{"throttle": res, "speed": res}``.
-    ``cell``: ``"physical"`` or ``"identified"`` (``SimulatedTestCell(model=...)``); ``method`` and
-    ``criterion``: of :func:`tuken.ident.identify_step` (``"sse"``: the listing's rule)."""
+    ``cell``: ``"physical"`` or ``"identified"`` (``SimulatedTestCell(model=...)``); ``method``:
+    the estimator (default: ``config``'s, :mod:`tuken.strategies.config`); ``criterion``: the
+    selection rule of :func:`tuken.ident.identify_step` instead of the configuration's."""
     from tuken.hardware import SafetyStop, SimulatedTestCell
     from tuken.ident import identify_step
+    from tuken.strategies import get_config
+
+    method, ident_opts = get_config(config).identification(method)
+    if criterion is not None:
+        ident_opts = {**ident_opts, "criterion": criterion}
 
     from .run import check_prefilter
     check_prefilter(prefilter)
@@ -68,9 +75,9 @@ def run_identification(prefilter: float = 1.45, seed: int = 0, speed_rpm: float 
     except SafetyStop as exc:
         raise RuntimeError(f"the step tests stopped the cell safely: {exc}") from None
     return {"throttle": identify_step(rt.y, rt.amplitude, step_index=rt.step_index, h=rt.h, method=method,
-                                      criterion=criterion),
+                                      **ident_opts),
             "speed": identify_step(rs.y, rs.amplitude, step_index=rs.step_index, h=rs.h, method=method,
-                                   criterion=criterion)}
+                                   **ident_opts)}
 
 
 _CRITERION_NAMES = {"sse": "minimum SSE", "bic": "minimum BIC", "aicc": "minimum AICc", "aic": "minimum AIC",
@@ -101,23 +108,26 @@ def main(args) -> int:
     cell = getattr(args, "cell", "physical")
     from .run import check_seed
     check_seed(args.seed)
+    config = getattr(args, "config", "listing")
+    from tuken.strategies import get_config
+    method = get_config(config).identification(getattr(args, "method", None))[0]
     try:
-        out = run_identification(args.prefilter, args.seed, args.speed, not args.no_turbo, args.method, cell,
-                                 getattr(args, "criterion", "sse"))
+        out = run_identification(args.prefilter, args.seed, args.speed, not args.no_turbo, method, cell, config,
+                                 getattr(args, "criterion", None))
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     if args.json:
-        doc = {"prefilter_rad_s": args.prefilter, "seed": args.seed, "cell": cell, "method": args.method,
-               "criterion": getattr(args, "criterion", "sse")}
+        doc = {"prefilter_rad_s": args.prefilter, "seed": args.seed, "cell": cell, "config": config,
+               "estimator": method}
         for k, res in out.items():
             doc[k] = {"selected": None if res.best is None else _cand(res.best),
                       "candidates": [_cand(c) for c in res.candidates]}
         json.dump(doc, sys.stdout, indent=1)
         sys.stdout.write("\n")
     else:
-        print(f"simulated cell ({cell}), prefilter {args.prefilter} rad/s, seed {args.seed}, method {args.method}, "
-              f"criterion {getattr(args, 'criterion', 'sse')}")
+        print(f"simulated cell ({cell}), prefilter {args.prefilter} rad/s, seed {args.seed}; estimator {method} "
+              f"({config} configuration)")
         print(_table("Throttle-load torque system (as Tables 6.1/6.2)", "T_f", out["throttle"]))
         print()
         print(_table("Reference speed-load torque system (as Tables 6.3/6.4)", "T_d", out["speed"]))

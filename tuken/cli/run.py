@@ -53,8 +53,14 @@ def add_cell_flag(p, emulated: bool = False) -> None:
 
 def add_strategy_flags(p) -> None:
     p.add_argument("--config", choices=("listing", "robust"), default=None,
-                   help="one-shot, gain scheduling, fixed: the listing's configuration (default: tau 0.30 s, "
-                        "its observer rule, all six models) or 'robust' (tau 0.25 s, observer search, model 2)")
+                   help="one-shot, gain scheduling, re-identified fixed: the listing's configuration (default: "
+                        "estimator pmf-1991 as IDENT/parest/tmodel1-6, tau 0.30 s, its observer rule, all six "
+                        "models) or 'robust' (estimator pmf, tau 0.25 s, observer search, model 2)")
+    p.add_argument("--fixed-model", choices=("engine", "nominal-cell", "eq4.35"), default=None,
+                   help="fixed: which stand-in for the controller of Tuken et al. [1] (Section 6.5): engine "
+                        "(default: PROGRAM ENGINE's safe controller with the listing's constants), nominal-cell "
+                        "(re-identified on the nominal cell with --config's estimator) or eq4.35 (ONESHOT's "
+                        "design from Eq 4.35)")
     p.add_argument("--fsample", type=int, default=None, metavar="HZ",
                    help="one-shot strategies: control rate instead of the listing's KDEL/FSAMPLE table "
                         "(finding S18)")
@@ -65,9 +71,18 @@ def add_strategy_flags(p) -> None:
 
 def strategy_options(args) -> dict:
     opts = {}
+    fixed_model = getattr(args, "fixed_model", None)
+    if fixed_model is not None:
+        if args.strategy != "fixed":
+            raise ValueError("--fixed-model applies to the fixed strategy only")
+        if fixed_model != "engine":
+            opts["model"] = fixed_model
     if getattr(args, "config", None) not in (None, "listing"):
         if args.strategy == "adaptive":
             raise ValueError("--config applies to the one-shot, gain-scheduling and fixed strategies")
+        if args.strategy == "fixed" and fixed_model in (None, "engine"):
+            raise ValueError("--config applies to the fixed strategy with --fixed-model nominal-cell or eq4.35 "
+                             "(ENGINE's safe controller designs nothing)")
         opts["config"] = args.config
     if getattr(args, "fsample", None) is not None:
         if args.strategy not in ("one-shot", "one-shot-cancel"):

@@ -19,10 +19,21 @@ defaults to ``source="engine"``; ``source="eq4.35"`` designs from the ZOH of Eq 
 
 The safe controller is ENGINE's ``control2i``: non-cancelling, with integrator, and the
 observer hard-coded at the desired pole (``Ao = (z-a)^2``, ``a = exp(-0.2/0.25)``).
+
+:func:`engine_listing_controller` is something else: the safe controller's constants *as
+the listing types them* (``r1 = -0.822`` ... ``t2 = 0.3917``, ``cb2 = 0.050272/b1``), read
+from ``tuken/data/engine_safe_controller.json``.  They are given, not reproduced: they run
+ENGINE's safe controller as the fixed controller of Sections 6.5-6.6
+(:class:`tuken.strategies.FixedController`), and never feed the comparison with the printed
+Eqs 5.23-5.25 and 5.31, which :func:`safe_controller` and :func:`safe_feedforward` compute.
 """
 from __future__ import annotations
 
+import json
 import math
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
@@ -32,7 +43,10 @@ from tuken.design.placement import PolePlacementDesign, pole_placement
 
 __all__ = ["ENGINE_THETA", "ENGINE_H", "ENGINE_TAU", "ENGINE_DELAY", "ENGINE_PLANT_Z",
            "safe_plant", "safe_controller", "safe_feedforward", "parameters_reasonable",
-           "engine_design"]
+           "engine_design", "ListingSafeController", "engine_listing_controller", "ENGINE_LISTING_FILE"]
+
+ENGINE_LISTING_FILE = Path(__file__).resolve().parent.parent / "data" / "engine_safe_controller.json"
+"""The safe controller's constants as PROGRAM ENGINE types them (listing input data)."""
 
 ENGINE_THETA = (3.76, 4.34, 5.55, 4.15)
 """Eq 4.35 / ENGINE fallback ``theta``: (a1, a2, throttle gain, speed gain) in s-domain."""
@@ -231,3 +245,84 @@ def engine_design(theta, h: float = ENGINE_H, tau: float = ENGINE_TAU):
     ff = feedforward(([kp], [1.0, a1, a2]), ([kd], [1.0, a1, a2]), h,
                      gp_z=(bp, ap), gd_z=(bd, ad), zero_rule="unit_circle")
     return des, ff, False
+
+
+@dataclass(frozen=True)
+class ListingSafeController:
+    """PROGRAM ENGINE's safe controller as the listing types it (given, not designed).
+
+    Attributes
+    ----------
+    R, S, T : tuple of float
+        Controller polynomials, descending powers of z (``1, r1, r2``; ``s0, s1, s2``;
+        ``t0, t1, t2``).
+    b, a : tuple of float
+        Smith-predictor model ``(b1 z + b2)/(z^2 + a1 z + a2)``.
+    ff_num, ff_den : tuple of float
+        Feedforward ``(0.06464 z + 0.050272)/(b1 z + b2)`` (Eq 5.31 as the listing has it).
+    h_s : float
+        Control period (s): 5 Hz.
+    kdel : int
+        Smith-predictor delay (control periods): ``Y(JJ-2)``.
+    speed_output_period : int
+        Period of each second in which the speed reference is sent (``JJ.EQ.8``).
+    deadband_counts : float
+        A change of ``CON1 + DIS`` below this is not made (``CON1``, ``DIS`` held).
+    limits : dict
+        ENGINE's actuator position limits and limit-switch window (V) and counts per volt.
+    source : str
+        Where the constants come from.
+    """
+
+    R: tuple
+    S: tuple
+    T: tuple
+    b: tuple
+    a: tuple
+    ff_num: tuple
+    ff_den: tuple
+    h_s: float
+    kdel: int
+    speed_output_period: int
+    deadband_counts: float
+    limits: dict
+    source: str
+
+    def as_dict(self) -> dict:
+        """Returns
+        -------
+        dict
+            The constants, JSON-ready.
+        """
+        return {"R": list(self.R), "S": list(self.S), "T": list(self.T), "b": list(self.b), "a": list(self.a),
+                "ff_num": list(self.ff_num), "ff_den": list(self.ff_den), "h_s": self.h_s, "kdel": self.kdel,
+                "speed_output_period": self.speed_output_period, "deadband_counts": self.deadband_counts,
+                "limits": dict(self.limits), "source": self.source}
+
+
+@lru_cache(maxsize=1)
+def engine_listing_controller() -> ListingSafeController:
+    """The safe controller of PROGRAM ENGINE with the listing's own constants.
+
+    Read from :data:`ENGINE_LISTING_FILE` (typed once from Appendix C); the values are the
+    listing's (``t2 = 0.3917``, which Eq 5.25 prints as 0.392), not a design.
+
+    Returns
+    -------
+    ListingSafeController
+
+    Examples
+    --------
+    >>> c = engine_listing_controller()
+    >>> c.T, c.kdel, c.h_s
+    ((1.94, -1.744, 0.3917), 2, 0.2)
+    """
+    d = json.loads(ENGINE_LISTING_FILE.read_text())
+    lim = d["actuator_limits"]
+    return ListingSafeController(
+        R=tuple(d["R"]["coefficients"]), S=tuple(d["S"]["coefficients"]), T=tuple(d["T"]["coefficients"]),
+        b=tuple(d["smith_model"]["b"]), a=tuple(d["smith_model"]["a"]),
+        ff_num=tuple(d["feedforward"]["num"]), ff_den=tuple(d["feedforward"]["den"]),
+        h_s=float(d["h_s"]), kdel=int(d["kdel"]), speed_output_period=int(d["speed_output_period"]),
+        deadband_counts=float(d["deadband_counts"]),
+        limits={k: float(v) for k, v in lim.items() if k != "listing"}, source=d["source"])

@@ -31,6 +31,7 @@ installation resets it by hand once the cause is found).
 """
 from __future__ import annotations
 
+import types
 from abc import ABC, abstractmethod
 
 __all__ = ["FuelShutoff", "SimulatedFuelShutoff"]
@@ -104,11 +105,18 @@ class SimulatedFuelShutoff(FuelShutoff):
 
         def no_fuel(rpm):
             return 0.0
+
+        def apply():
+            p = self.plant
+            p.full_load_fuel = no_fuel
+            # the compiled stepping (tuken.plant._kernels) copies the full-load table; a step
+            # method of the instance's own sends it to the reference stepping, which honours the cut
+            p.step = types.MethodType(type(p).step, p)
         if self.lock is None:
-            self.plant.full_load_fuel = no_fuel
+            apply()
         else:
             with self.lock:
-                self.plant.full_load_fuel = no_fuel
+                apply()
 
     def read_back(self) -> bool:
         """Returns

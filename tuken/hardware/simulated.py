@@ -10,6 +10,7 @@ import threading
 
 from tuken.plant.engine import EngineDynoPlant, PlantParameters
 
+from ._fast import clock_for
 from .actuator import SerialActuator, SimulatedActuator
 from .cell import SimulatedClock, TestCell
 from .daq import SimulatedDAQ
@@ -53,6 +54,9 @@ class SimulatedTestCell(TestCell):
         (the serial-line fault of Section 5.6; True means 0.5).
     prefilter : alias of ``prefilter_rad_s``.
     noise : False for noise-free measurements.
+    fast : None/True steps the plant with the compiled mirror of its blocks
+        (:mod:`tuken.plant._kernels`, same periods and bits) when numba loads; False forces
+        the Python reference path.
     model : ``"physical"`` (default: the Chapter 3 plant, :class:`~tuken.plant.EngineDynoPlant`)
         or ``"identified"`` (the dissertation's identified models with the physical
         cell's static parts, :class:`~tuken.plant.identified.IdentifiedPlant`; prefilter
@@ -67,7 +71,7 @@ class SimulatedTestCell(TestCell):
     def __init__(self, prefilter_rad_s: float = 1.45, turbocharged: bool = True, seed: int | None = 0,
                  params: PlantParameters | None = None, journal=None, speedup: float | None = None,
                  serial_small_command_loss: float = 0.0, prefilter: float | None = None, noise: bool = True,
-                 limits: SafetyLimits | None = None, model: str = "physical", **kw):
+                 limits: SafetyLimits | None = None, model: str = "physical", fast: bool | None = None, **kw):
         if prefilter is not None:
             prefilter_rad_s = prefilter
         loss = 0.5 if serial_small_command_loss is True else float(serial_small_command_loss)
@@ -84,7 +88,7 @@ class SimulatedTestCell(TestCell):
         self.plant = plant_cls(params, prefilter_rad_s=prefilter_rad_s, turbocharged=turbocharged,
                                seed=seed, noise=noise, lose_small=loss)
         lim = limits or SafetyLimits()
-        clock = SimulatedClock(self.plant, speedup=speedup)
+        clock = clock_for(self.plant, speedup=speedup, fast=fast)   # compiled stepping unless fast=False
         act = SimulatedActuator(self.plant, max_rate_hz=lim.max_command_rate_hz, rate_tolerance_s=lim.rate_tolerance_s)
         kw.setdefault("check_position", loss == 0.0)
         kw.setdefault("shutoff", SimulatedFuelShutoff(self.plant))

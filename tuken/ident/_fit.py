@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import _kernels
 from ._checks import finite_array
 from .discretize import sampled_step_response
 from .models import resolve_structure, siso_regression, structure_of
@@ -179,14 +180,16 @@ def _pmf_ls(ymom, umoms, n, m, lam, estimator="ls", rows=None, p0=1e10):
     if estimator == "ls":
         theta = batch_least_squares(Phi if rows is None else Phi[rows], target if rows is None else target[rows])
     else:
-        est = UDRLS(Phi.shape[1], p0=p0)
         js = np.arange(n + 1, target.size) if rows is None else np.flatnonzero(rows)
-        for j in js[js >= n + 1]:
-            row = Phi[j]
-            if target[j] == 0.0 and not row.any():
-                continue
-            est.update(row, target[j])
-        theta = est.theta
+        theta = _kernels.ud_rls_rows(Phi, target, js[js >= n + 1], p0)     # compiled mirror, or None
+        if theta is None:
+            est = UDRLS(Phi.shape[1], p0=p0)
+            for j in js[js >= n + 1]:
+                row = Phi[j]
+                if target[j] == 0.0 and not row.any():
+                    continue
+                est.update(row, target[j])
+            theta = est.theta
     return np.r_[1.0, theta[:n]], theta[n:].reshape(len(umoms), m + 1)
 
 

@@ -34,6 +34,7 @@ from scipy.optimize import least_squares
 
 from tuken.hardware.simulated import SimulatedTestCell
 from tuken.plant.calibrate import (
+    FINGERPRINT,
     FREE_PARAMETERS,
     IDLE_RPM,
     SPEED_STEP_RPM,
@@ -49,7 +50,8 @@ from tuken.reference import format_value
 
 from .search import identify_step, step_record
 
-__all__ = ["calibrate", "evaluate", "CalibrationReport"]
+__all__ = ["calibrate", "evaluate", "CalibrationReport", "fingerprint", "Fingerprint", "FingerprintItem",
+           "fingerprint_records", "score_fingerprint", "summarise_identification"]
 
 
 def _target_records():
@@ -268,6 +270,7 @@ def calibrate(start: PlantParameters | None = None, names=None, w65: float = 0.3
     fit = least_squares(lambda z: _residuals(to_x(z), names, base, targets, w65, wtrend), z0,
                         bounds=(zlo, zhi), max_nfev=max_nfev, x_scale=1.0, diff_step=0.05)
     par = base.replace(**dict(zip(names, map(float, to_x(fit.x)))))
+    par = _scale_noise(par, noise_sse_target, seed)
     par = _refine_delays(par)
     par = _scale_noise(par, noise_sse_target, seed)
     info = {"cost": float(fit.cost), "nfev": int(fit.nfev), "status": int(fit.status), "names": list(names),
@@ -279,45 +282,381 @@ def calibrate(start: PlantParameters | None = None, names=None, w65: float = 0.3
     return par, report, info
 
 
-def _refine_delays(par: PlantParameters, iterations: int = 3) -> PlantParameters:
-    """Stage 1b: shift the two dead times so the identified second-order delays hit the targets.
+def _noisy_summaries(par: PlantParameters, seeds, models=(1, 2, 3, 4, 5, 6)):
+    """The listing's identification (``"pmf-1991"``) of the noisy fast-path records
+    (:func:`~tuken.plant.calibrate.step_records`, the ``IDENT`` operating points) of a few seeds."""
+    import warnings
+    out = {"throttle": [], "speed": []}
+    for s in seeds:
+        yt, ys = step_records(par, 1.45, noise=True, seed=int(s))
+        for path, y in (("throttle", yt), ("speed", ys)):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                out[path].append(identify_step(y, 100, models=models, method="pmf-1991"))
+    return out
 
-    The least-squares fit trades dead time against lag; this fixed-point iteration moves the
-    actuator latency (throttle path) and the controller's reference dead time (speed path)
-    by the difference between the target delay and the delay ``identify_step`` finds on
-    the noise-free records (model 2).
+
+def _refine_delays(par: PlantParameters, iterations: int = 3, seeds=(0, 1, 2, 3),
+                   target_s: float | None = None) -> PlantParameters:
+    """Stage 2b: shift the two dead times so the selected delays sit in the middle of the printed range.
+
+    The least-squares fit trades dead time against lag, and with noise the listing's search
+    selects longer delays than the noise-free record has (model 3 trades a far zero for
+    dead time).  This fixed-point iteration moves the actuator latency (throttle path) and
+    the controller's reference dead time (speed path) by the difference between
+    ``target_s`` (default: the middle of Section 6.1's 0.36-0.44 s) and the median delay of
+    the model ``identify_step(method="pmf-1991")`` selects on the noisy records of ``seeds``.
     """
-    tt, ts = TARGETS["table_6_1_case2"]["delay_s"], TARGETS["table_6_3_case2"]["delay_s"]
+    lo_d, hi_d = FINGERPRINT["delay_range_s"]
+    target = 0.5 * (lo_d + hi_d) if target_s is None else float(target_s)
     for _ in range(iterations):
-        yt, ys = step_records(par, 1.45)
-        dt_ = tt - identify_step(yt, 100, models=(2,)).candidate(2).delay_s
-        ds_ = ts - identify_step(ys, 100, models=(2,)).candidate(2).delay_s
+        res = _noisy_summaries(par, seeds)
+        dt_ = target - float(np.median([r.best.delay_s for r in res["throttle"] if r.best is not None]))
+        ds_ = target - float(np.median([r.best.delay_s for r in res["speed"] if r.best is not None]))
         lo, hi = FREE_PARAMETERS["act_latency_s"]
         lo2, hi2 = FREE_PARAMETERS["dyno_ref_delay_s"]
         par = par.replace(act_latency_s=float(np.clip(par.act_latency_s + dt_, lo, hi)),
                           dyno_ref_delay_s=float(np.clip(par.dyno_ref_delay_s + ds_, lo2, hi2)))
-        if abs(dt_) < 0.01 and abs(ds_) < 0.01:
+        if abs(dt_) < 0.015 and abs(ds_) < 0.015:
             break
     return par
 
 
-def _scale_noise(par: PlantParameters, sse_target: float | None, seed: int) -> PlantParameters:
-    """Scale both noise sources so the identified 2nd-order SSE (mean of both tests) hits the target."""
+def _scale_noise(par: PlantParameters, sse_target: float | None, seed: int, seeds=(0, 1, 2, 3),
+                 iterations: int = 2) -> PlantParameters:
+    """Stage 2a: scale the converter-input noise so the median model-2 SSE hits the target.
+
+    The target (default) is the geometric mean of the middles of the printed SSE ranges of
+    Tables B.1 and B.2 (throttle 316-393, speed 149-288): one white noise serves both paths.
+    The median model-2 SSE of ``identify_step(method="pmf-1991")`` over the noisy records
+    of ``seeds`` (offset by ``seed``) is noise plus misfit; the noise part scales with the
+    noise variance, so the white noise is scaled by the square root of the ratio of the
+    noise parts.
+    """
     if sse_target is None:
-        sse_target = 0.5 * (TARGETS["table_6_1_case2"]["sse"] + TARGETS["table_6_3_case2"]["sse"])
+        mids = [0.5 * (a + b) for a, b in FINGERPRINT["model2_sse_printed"].values()]
+        sse_target = float(np.sqrt(np.prod(mids)))
     yt0, ys0 = step_records(par, 1.45, noise=False)
-    fit_sse = 0.5 * (identify_step(yt0, 100, models=(2,), refine_delay=False).candidate(2).sse
-                     + identify_step(ys0, 100, models=(2,), refine_delay=False).candidate(2).sse)
-    noise_sse = max(sse_target - fit_sse, 0.2 * sse_target)
-    # measure the noise-only SSE at unit scale over a few seeds (residual ~ noise variance * n)
-    unit = par.replace(torque_noise_ftlb_rthz=1.0, combustion_noise_ftlb=0.6, speed_noise_rpm=par.speed_noise_rpm)
-    acc = []
-    for s in range(seed, seed + 4):
-        yt, ys = step_records(unit, 1.45, noise=True, seed=s)
-        yt0n, ys0n = yt - yt0, ys - ys0
-        acc.append(0.5 * (np.sum((yt0n - yt0n.mean()) ** 2) + np.sum((ys0n - ys0n.mean()) ** 2)) * 250 / 500)
-    unit_sse = float(np.mean(acc))
-    k = math.sqrt(noise_sse / unit_sse) if unit_sse > 0 else 1.0
-    return par.replace(torque_noise_ftlb_rthz=round(1.0 * k, 4), combustion_noise_ftlb=round(0.6 * k, 4))
+    fit_sse = 0.5 * (identify_step(yt0, 100, models=(2,), method="pmf-1991").candidate(2).sse
+                     + identify_step(ys0, 100, models=(2,), method="pmf-1991").candidate(2).sse)
+    if par.adc_noise_ftlb <= 0:
+        par = par.replace(adc_noise_ftlb=1.0)
+    for _ in range(iterations):
+        res = _noisy_summaries(par, [seed + s for s in seeds], models=(2,))
+        med = float(np.median([r.candidate(2).sse for path in res for r in res[path]]))
+        k = math.sqrt(max(sse_target - fit_sse, 0.2 * sse_target) / max(med - fit_sse, 1e-6))
+        par = par.replace(adc_noise_ftlb=round(par.adc_noise_ftlb * k, 4))
+        if abs(k - 1) < 0.05:
+            break
+    return par
 
 
+# --------------------------------------------------------------------------------------
+# the identification fingerprint of the engine (Section 6.1, Tables 6.1-6.4, B.1-B.2, 6.8-6.9)
+# --------------------------------------------------------------------------------------
+#: seeds of the idle records of the fingerprint (20 per path and cell)
+FINGERPRINT_SEEDS = tuple(range(20))
+#: first seed of the five band tests of the fingerprint (band i uses this + i)
+FINGERPRINT_BAND_SEED = 100
+#: centre speeds of the five bands of Tables 6.8-6.9 (rpm); the throttle test runs there
+FINGERPRINT_BAND_CENTRES = (1300.0, 1500.0, 1700.0, 1900.0, 2100.0)
+
+
+@dataclass(frozen=True)
+class FingerprintItem:
+    """One item of the fingerprint: what is required, what the cell gives, whether it holds.
+
+    ``name`` says what is measured, ``source`` where the engine's value is printed,
+    ``target`` the requirement and ``achieved`` the cell's value (text), ``value`` the
+    achieved number the requirement is checked on, ``passed`` the verdict and ``rule`` how
+    the tolerance is set, ``reference`` the number of the requirement (a threshold, the
+    printed value or the middle of the band).
+    """
+
+    name: str
+    source: str
+    target: str
+    achieved: str
+    value: float
+    passed: bool
+    rule: str = ""
+    reference: float = float("nan")
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "source": self.source, "target": self.target, "achieved": self.achieved,
+                "value": self.value, "passed": self.passed, "rule": self.rule, "reference": self.reference}
+
+
+@dataclass(frozen=True)
+class Fingerprint:
+    """The engine's identification fingerprint measured on a cell (:func:`fingerprint`).
+
+    ``cell``: ``"physical"`` or ``"identified"``; ``items``: :class:`FingerprintItem` s;
+    ``records``: per path (``"throttle"``, ``"speed"``) the per-seed summaries of the
+    ``"pmf-1991"`` identification (:func:`summarise_identification`); ``bands``: per path
+    the five band summaries.
+    """
+
+    cell: str
+    seeds: tuple
+    items: tuple
+    records: dict
+    bands: dict
+
+    @property
+    def passed(self) -> bool:
+        """True when every item holds."""
+        return all(i.passed for i in self.items)
+
+    def failures(self) -> list:
+        """The items that do not hold."""
+        return [i for i in self.items if not i.passed]
+
+    def table(self) -> str:
+        """Plain-text table of the items."""
+        lines = [f"{'item':58s} {'target':26s} {'achieved':30s} ok"]
+        for i in self.items:
+            lines.append(f"{i.name:58s} {i.target:26s} {i.achieved:30s} {'yes' if i.passed else 'NO'}")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.table()
+
+    def _repr_html_(self) -> str:
+        body = "".join(f"<tr><td>{i.name}</td><td>{i.source}</td><td>{i.target}</td><td>{i.achieved}</td>"
+                       f"<td>{'yes' if i.passed else '<b>no</b>'}</td></tr>" for i in self.items)
+        return ("<table><tr><th>item</th><th>source</th><th>target</th><th>achieved</th><th>holds</th></tr>"
+                f"{body}</table>")
+
+    def as_dict(self) -> dict:
+        return {"cell": self.cell, "seeds": list(self.seeds), "items": [i.as_dict() for i in self.items],
+                "records": self.records, "bands": self.bands}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Fingerprint:
+        return cls(d["cell"], tuple(d["seeds"]), tuple(FingerprintItem(**i) for i in d["items"]), d["records"],
+                   d["bands"])
+
+
+def summarise_identification(y, amplitude: float = 100.0, step_index: int = 250, h: float = 0.02) -> dict:
+    """Identify one ``IDENT`` record with the listing's estimator and keep what the fingerprint needs.
+
+    ``identify_step(method="pmf-1991")`` (``parest``/``tmodel1-6``: all six structures, delay
+    grid k = 1..30, least SSE).
+
+    Parameters
+    ----------
+    y : array_like
+        The 500-sample torque record (ft-lb).
+    amplitude : float
+        The step (100 steps or 100 rpm).
+    step_index, h : int, float
+        The listing's step sample and period.
+
+    Returns
+    -------
+    dict
+        ``best`` (model), ``delay_s`` (its delay), ``rhp_zero`` (its zeros in the right
+        half plane), ``sse`` per model, and the model-2 ``m2_sse``, ``m2_delay_s``,
+        ``m2_damping``, ``m2_wn``, ``m2_poles`` (re, im pairs).
+    """
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = identify_step(np.asarray(y, float), amplitude, step_index=step_index, h=h, method="pmf-1991")
+    b = res.best
+    c2 = res.candidate(2)
+    zeros = np.atleast_1d(b.zeros) if b is not None else np.array([])
+    fin = lambda v: float(v) if v is not None and np.isfinite(v) else None  # noqa: E731
+    return {"best": None if b is None else int(b.model), "delay_s": None if b is None else float(b.delay_s),
+            "rhp_zero": bool(np.any(np.real(zeros) > 0)),
+            "sse": {str(c.model): fin(c.sse) for c in res.candidates},
+            "m2_valid": bool(c2.valid), "m2_sse": fin(c2.sse), "m2_delay_s": float(c2.delay_s),
+            "m2_damping": fin(c2.damping) if c2.valid else None,
+            "m2_wn": fin(c2.natural_frequency) if c2.valid else None,
+            "m2_poles": [[float(np.real(p)), float(np.imag(p))] for p in np.atleast_1d(c2.poles)] if c2.valid else []}
+
+
+def fingerprint_records(cell: str = "physical", seeds=FINGERPRINT_SEEDS, band_seed: int = FINGERPRINT_BAND_SEED,
+                        params: PlantParameters | None = None, bands: bool = True, progress: bool = False):
+    """Run ``IDENT`` on the cell for every seed (and once per speed band) and summarise each record.
+
+    Parameters
+    ----------
+    cell : str
+        ``"physical"`` or ``"identified"`` (:class:`~tuken.hardware.SimulatedTestCell`'s ``model``).
+    seeds : sequence of int
+        Seeds of the idle tests (1.45 rad/s prefilter, 1200 rpm).
+    band_seed : int
+        Band i (centre :data:`FINGERPRINT_BAND_CENTRES` [i]) uses seed ``band_seed + i``.
+    params : PlantParameters, optional
+        Plant parameters (default: the shipped calibration).
+    bands : bool
+        Run the band tests.
+    progress : bool
+        Show a tqdm bar.
+
+    Returns
+    -------
+    (dict, dict)
+        ``records[path]`` and ``band_records[path]``: lists of
+        :func:`summarise_identification` dicts, path ``"throttle"`` or ``"speed"``.
+    """
+    from tqdm.auto import tqdm
+    par = load_calibrated() if params is None else params
+    jobs = [(int(s), IDLE_RPM, "idle") for s in seeds]
+    if bands:
+        jobs += [(band_seed + i, c - SPEED_STEP_RPM, "band") for i, c in enumerate(FINGERPRINT_BAND_CENTRES)]
+    rec = {"throttle": [], "speed": []}
+    brec = {"throttle": [], "speed": []}
+    for s, rpm, kind in tqdm(jobs, desc=f"fingerprint ({cell} cell)", disable=not progress):
+        with SimulatedTestCell(seed=s, params=par, model=cell) as c:
+            c.startup()
+            rt, rs = c.step_tests(THROTTLE_STEP, SPEED_STEP_RPM, speed_rpm=rpm)
+        out = rec if kind == "idle" else brec
+        for path, r in (("throttle", rt), ("speed", rs)):
+            d = summarise_identification(r.y, THROTTLE_STEP if path == "throttle" else SPEED_STEP_RPM,
+                                         r.step_index, r.h)
+            d["seed"] = s
+            d["rpm"] = rpm
+            out[path].append(d)
+    return rec, brec
+
+
+def _second_order_tolerance(btab: str, ptab: str) -> dict:
+    """Printed case-2 damping and natural frequency, and their tolerance: twice the largest
+    deviation of the engine's own second-order tests (models 2-3 rows of Table B.1/B.2)."""
+    from tuken import reference
+    p = reference.load(ptab).as_dicts()[1]
+    zeta = p["a_1"] / (2.0 * math.sqrt(p["a_2"]))
+    wn = math.sqrt(p["a_2"])
+    rows = [r for r in reference.load(btab).as_dicts() if r["case"] in (2, 3)]
+    zs = [r["a_1"] / (2.0 * math.sqrt(r["a_2"])) for r in rows]
+    ws = [math.sqrt(r["a_2"]) for r in rows]
+    return {"damping": (zeta, 2.0 * max(abs(z - zeta) for z in zs)),
+            "wn": (wn, 2.0 * max(abs(w - wn) for w in ws))}
+
+
+def score_fingerprint(cell: str, seeds, records: dict, band_records: dict) -> Fingerprint:
+    """The fingerprint items (see :func:`fingerprint`) from the per-record summaries."""
+    from tuken import reference
+    items = []
+    fp = FINGERPRINT
+    for path, btab, ptab, rtab in (("throttle", "B.1", "6.1", "6.2"), ("speed", "B.2", "6.3", "6.4")):
+        rs = records[path]
+        n = len(rs)
+        best = [r["best"] for r in rs]
+        n23 = sum(1 for b in best if b in (2, 3))
+        n6 = sum(1 for b in best if b == 6)
+        counts = ", ".join(f"{m}:{best.count(m)}" for m in sorted({b for b in best if b is not None}))
+        lo, hi = fp["delay_range_s"]
+        dd = [r["delay_s"] for r in rs if r["delay_s"] is not None]
+        nd = sum(1 for d in dd if lo - 1e-9 <= d <= hi + 1e-9)
+        items.append(FingerprintItem(f"{path}: models 2 or 3 selected (share of {n} idle records)",
+                                     f"Table {btab}", f">= {fp['models_2_3_min_share']:.0%}",
+                                     f"{n23 / n:.0%} (selected {counts})", n23 / n,
+                                     n23 / n >= fp["models_2_3_min_share"] - 1e-12,
+                                     "the engine: 8 of 10 tests", fp["models_2_3_min_share"]))
+        items.append(FingerprintItem(f"{path}: model 6 selected (share of {n} idle records)", f"Table {btab}",
+                                     f"<= {fp['model_6_max_share']:.0%}", f"{n6 / n:.0%}", n6 / n,
+                                     n6 / n <= fp["model_6_max_share"] + 1e-12, "the engine: 0 of 10 tests",
+                                     fp["model_6_max_share"]))
+        items.append(FingerprintItem(f"{path}: selected delay in {lo:.2f}-{hi:.2f} s (share)",
+                                     "Section 6.1, Table " + btab, f">= {fp['delay_min_share']:.0%}",
+                                     f"{nd / n:.0%} (range {min(dd):.2f}..{max(dd):.2f} s)" if dd else "none",
+                                     nd / n, nd / n >= fp["delay_min_share"] - 1e-12,
+                                     "the engine: 10 of 10 tests", fp["delay_min_share"]))
+        slo, shi = fp["model2_sse_printed"][path]
+        f = fp["sse_factor"]
+        s2 = [r["m2_sse"] for r in rs if r["m2_sse"] is not None]
+        med = float(np.median(s2)) if s2 else float("nan")
+        ins = sum(1 for s in s2 if slo / f <= s <= shi * f)
+        items.append(FingerprintItem(f"{path}: median model-2 SSE", f"Table {btab}",
+                                     f"{slo / f:.0f}..{shi * f:.0f}",
+                                     f"{med:.0f} (range {min(s2):.0f}..{max(s2):.0f}; {ins} of {n} inside)"
+                                     if s2 else "none", med, bool(s2) and slo / f <= med <= shi * f,
+                                     f"half to twice the printed range {slo:g}-{shi:g}", 0.5 * (slo + shi)))
+        nr = sum(1 for r in rs if r["rhp_zero"])
+        items.append(FingerprintItem(f"{path}: selected models with a right-half-plane zero", f"Table {rtab}",
+                                     "0", f"{nr}", float(nr), nr == 0,
+                                     "by construction of the estimator: tmodel1-6 reject a parameter <= 0", 0.0))
+        tol = _second_order_tolerance(btab, ptab)
+        for key, label in (("damping", "damping"), ("wn", "natural frequency (rad/s)")):
+            v = [r["m2_" + key] for r in rs if r["m2_" + key] is not None]
+            med = float(np.median(v)) if v else float("nan")
+            pv, t = tol[key]
+            items.append(FingerprintItem(f"{path}: median model-2 {label}", f"Table {rtab} case 2",
+                                         f"{pv:.3g} +- {t:.2g}",
+                                         f"{med:.3g} (range {min(v):.3g}..{max(v):.3g})" if v else "none", med,
+                                         bool(v) and abs(med - pv) <= t,
+                                         f"twice the largest deviation of Table {btab}'s second-order tests", pv))
+        bb = [r["best"] for r in band_records.get(path, [])]
+        if bb:
+            want = fp["band_model"]
+            nb = sum(1 for b in bb if b == want)
+            items.append(FingerprintItem(f"{path}: model {want} selected in the speed bands",
+                                         "Table 6.8" if path == "throttle" else "Table 6.9", f"{len(bb)} of {len(bb)}",
+                                         f"{nb} of {len(bb)} (selected {', '.join(str(b) for b in bb)})",
+                                         float(nb), nb == len(bb), "the engine: model 3 in all five bands",
+                                         float(len(bb))))
+    del reference
+    return Fingerprint(cell, tuple(int(s) for s in seeds), tuple(items), records, band_records)
+
+
+def fingerprint(cell: str = "physical", seeds=FINGERPRINT_SEEDS, band_seed: int = FINGERPRINT_BAND_SEED,
+                params: PlantParameters | None = None, bands: bool = True, cache: bool = True,
+                progress: bool = False) -> Fingerprint:
+    """Measure the engine's identification fingerprint on a simulated cell.
+
+    ``IDENT`` runs on the cell at idle for every seed (throttle and speed step test, 1.45
+    rad/s prefilter) and once in each speed band of Tables 6.8-6.9; every record is
+    identified with the listing's estimator (``identify_step(method="pmf-1991")``).  The
+    items (:data:`tuken.plant.calibrate.FINGERPRINT`), per path:
+
+    * models 2 or 3 win the least-SSE search in at least 60 % of the idle records, model 6
+      in at most 10 % (Tables B.1-B.2: models 2-3 in 8 of 10 tests, model 6 in none);
+    * the selected delay lies in 0.36-0.44 s in at least 80 % (Section 6.1);
+    * the median model-2 SSE lies within half to twice the printed range (Tables B.1-B.2:
+      throttle 316-393, speed 149-288);
+    * no selected model has a right-half-plane zero (true by the estimator's positivity rule);
+    * the median model-2 damping and natural frequency lie within twice the largest
+      deviation of the engine's own second-order tests (Tables B.1/B.2) from the printed
+      case-2 values (Tables 6.2/6.4: 0.89, 2.17 rad/s and 0.66, 2.69 rad/s);
+    * model 3 is selected in all five bands (Tables 6.8-6.9).
+
+    Parameters
+    ----------
+    cell : str
+        ``"physical"`` or ``"identified"``.
+    seeds : sequence of int
+        Idle seeds (default 0-19).
+    band_seed : int
+        Seed of the first band test.
+    params : PlantParameters, optional
+        Plant parameters (default: the shipped calibration; then the result is cached).
+    bands : bool
+        Include the band tests.
+    cache : bool
+        Read/write the result in the package's on-disk cache (:mod:`tuken.memo`; only for
+        the shipped parameters).
+    progress : bool
+        Show a tqdm bar.
+
+    Returns
+    -------
+    Fingerprint
+    """
+    if cell not in ("physical", "identified"):
+        raise ValueError(f"cell must be 'physical' or 'identified', got {cell!r}")
+    seeds = tuple(int(s) for s in seeds)
+
+    def compute():
+        rec, brec = fingerprint_records(cell, seeds, band_seed, params, bands, progress)
+        return score_fingerprint(cell, seeds, rec, brec)
+
+    if not cache or params is not None:
+        return compute()
+    from tuken import memo
+    key = f"{cell}-{len(seeds)}-{seeds[0] if seeds else 0}-{band_seed}-{int(bands)}"
+    path = memo.cache_dir() / f"fingerprint-{key}-{memo.source_hash()}.json"
+    return memo.cached(path, compute, lambda f: f.as_dict(), Fingerprint.from_dict)

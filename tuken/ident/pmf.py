@@ -41,6 +41,7 @@ import scipy.linalg
 import scipy.signal
 import scipy.special
 
+from . import _kernels
 from ._checks import finite_array
 
 __all__ = [
@@ -65,6 +66,9 @@ def _check_common(h, lam, order, hold):
         raise ValueError(f"order must be a non-negative integer, got {order!r}")
     if hold not in _HOLDS:
         raise ValueError(f"hold must be one of {_HOLDS}, got {hold!r}")
+
+
+_HOLD: dict = {}
 
 
 def _chain_ss(lam: float, order: int):
@@ -169,8 +173,15 @@ class PoissonFilterBank:
         (k+1)-fold pole near z = 1 (about 1e-6 relative for k = 3 at h = 0.02).
         """
         x = np.concatenate([[0.0], np.asarray(x, dtype=float).ravel()])  # zero before sample 0
-        A, B = _chain_ss(self.lam, self.order)
-        Phi, G1, G2 = _hold_matrices(A, B, self.h)
+        key = (self.lam, self.order, self.h)
+        if key not in _HOLD:                       # the chain's matrices, once per (lam, order, h)
+            if len(_HOLD) > 256:
+                _HOLD.clear()
+            _HOLD[key] = _hold_matrices(*_chain_ss(self.lam, self.order), self.h)
+        Phi, G1, G2 = _HOLD[key]
+        fast = _kernels.chain_filter(x, Phi, G1, G2, self.order, self.hold)      # compiled mirror, or None
+        if fast is not None:
+            return fast[:, 1:]
         p = Phi[0, 0]
         xn = np.concatenate([x[1:], [0.0]])
         out = np.empty((self.order + 1, x.size))

@@ -52,13 +52,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _kernels
 from ._checks import NoInformationError, finite_array, finite_scalar, positive
-from ._fit import MIN_F, FitRules, _pmf_ls, _result, choose_lam
+from ._fit import MIN_F, FitRules, _result, choose_lam
 from .candidates import STEP_CRITERIA, Candidate, StepIdentification
 from .discretize import convert_listing, sampled_step_response
 from .identify import _fit_structure
 from .models import MODEL_STRUCTURES, resolve_structure
-from .pmf import poisson_filter_coefficients
 
 __all__ = ["identify_step", "step_record", "METHODS"]
 
@@ -200,17 +200,87 @@ def _identify_pmf(y, amplitude, step_index, h, models, max_delay_steps, lam, ref
 
 
 # ------------------------------------------------------------------------ pmf-1991
-def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, lam_moments, progress_cb=None):
+class _ListingFilters:
+    """The listing's ZOH Poisson filters (lam = 1) with their matrices computed once.
+
+    ``moments(x)`` is :meth:`PoissonFilterBank.filter` of the ZOH bank (the same arithmetic,
+    so the same numbers) without recomputing the matrix exponential on every call;
+    ``step_moments(i0, amplitude, N)`` are the moments of a step of ``amplitude`` at index
+    ``i0``: one step's moments shifted (a zero input gives exact zeros, so a shift is exact)."""
+
+    def __init__(self, h: float, order: int = 3):
+        import scipy.signal
+
+        from .pmf import _chain_ss, _hold_matrices
+        self.order = order
+        A, B = _chain_ss(1.0, order)
+        self.Phi, self.G1, _ = _hold_matrices(A, B, h)
+        self._lfilter = scipy.signal.lfilter
+        self._steps: dict = {}
+
+    def moments(self, x) -> np.ndarray:
+        x = np.concatenate([[0.0], np.asarray(x, dtype=float).ravel()])
+        Phi, G1 = self.Phi, self.G1
+        fast = _kernels.chain_filter(x, Phi, G1, G1, self.order, "zoh")       # compiled mirror, or None
+        if fast is not None:
+            return fast[:, 1:]
+        p = Phi[0, 0]
+        out = np.empty((self.order + 1, x.size))
+        for k in range(self.order + 1):
+            w = G1[k, 0] * x
+            for i in range(k):
+                w = w + Phi[k, i] * out[i]
+            out[k] = self._lfilter([0.0, 1.0], [1.0, -p], w)
+        return out[:, 1:]
+
+    def step_moments(self, i0: int, amplitude: float, N: int) -> np.ndarray:
+        key = (float(amplitude), int(N))
+        if key not in self._steps:
+            self._steps[key] = self.moments(np.full(N, float(amplitude)))
+        base = self._steps[key]
+        out = np.zeros_like(base)
+        out[:, i0:] = base[:, : N - i0]
+        return out
+
+
+def _rud_fit(ymom, umom, n, m, last, p0):
+    """``_pmf_ls(..., "rud", rows < last, p0)`` with the U-D update called on plain lists (the
+    same arithmetic as :class:`~tuken.ident.rls.UDRLS`, without its per-sample checks): the
+    listing's ``Rud`` over the rows n+2 .. ``last`` (1-based), all-zero rows skipped."""
+    from .models import siso_regression
+    from .rls import ud_update
+    target, Phi = siso_regression((n, m), ymom[: n + 1], umom, 1.0)
+    npar = Phi.shape[1]
+    theta = _kernels.ud_rls_rows(Phi, target, np.arange(n + 1, min(last, target.size)), p0, reject=False)
+    if theta is not None:                                                  # compiled mirror
+        return np.r_[1.0, theta[:n]], theta[n:].reshape(1, m + 1)
+    D = [float(p0)] * npar
+    U = [[1.0 if i == j else 0.0 for j in range(npar)] for i in range(npar)]
+    th = [0.0] * npar
+    rows = Phi[n + 1:last].tolist()
+    ts = target[n + 1:last].tolist()
+    for row, yj in zip(rows, ts):
+        if yj == 0.0 and not any(row):
+            continue
+        err = yj - sum(t * q for t, q in zip(th, row))
+        ud_update(U, D, th, row, err, 1.0)
+    theta = np.array(th)
+    return np.r_[1.0, theta[:n]], theta[n:].reshape(1, m + 1)
+
+
+def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, filters, progress_cb=None,
+            positivity: bool = True):
     """One Fortran ``tmodelN``: returns (den, num, k, err, errs, b).
 
     Per candidate delay k the listing builds its own record (input stepped k samples after
     the step, output zeroed up to that sample); the fit is the core's PMF fit (U-D RLS over
-    the rows n+2 .. ``last``, P(0) = 1e10 I, 1e3 I in ``tmodel5``)."""
+    the rows n+2 .. ``last``, P(0) = 1e10 I, 1e3 I in ``tmodel5``).  ``positivity=False``
+    switches off the listing's rejection of a candidate with a parameter <= 0 (only for the
+    Chapter 4 lesson on what that rule does: :mod:`tuken.plots.ch4_positivity_rule`)."""
     n, m = MODEL_STRUCTURES[model]
     p0 = 1e3 if model == 5 else 1e10
     N = yb.size
     idx = np.arange(N)
-    rows = idx < last
     yest = np.zeros(N)            # persists across the delay loop, as in the listing
     errs = np.full(max_delay_steps, 1e10)
     s0 = step_index - 1           # 0-based index of sample "250"
@@ -218,7 +288,8 @@ def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, lam_mome
     def estimate(k):
         u = np.where(idx >= s0 + k, amplitude, 0.0)
         b = np.where(idx > s0 + k, yb, 0.0)
-        den, num = _pmf_ls(lam_moments(b)[: n + 1], [lam_moments(u)[: n + 1]], n, m, 1.0, "rud", rows, p0)
+        den, num = _rud_fit(filters.moments(b)[: n + 1], filters.step_moments(s0 + k, amplitude, N)[: n + 1],
+                            n, m, last, p0)
         return den, num[0], u, b
 
     for k in range(1, max_delay_steps + 1):
@@ -226,21 +297,25 @@ def _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, lam_mome
         if progress_cb:
             progress_cb()
         theta = np.r_[den[1:], num]
-        if np.any(theta <= 0.0):
+        if positivity and np.any(theta <= 0.0):
+            continue
+        if not np.all(np.isfinite(theta)):
             continue
         try:
             bz, az = convert_listing(theta, model, h)
         except ValueError:
             continue
-        er = 0.0
-        for j in range(s0 + k, last):           # listing J = 250+k .. 470
-            acc = 0.0
-            for i, a in enumerate(az, start=1):
-                acc -= a * yest[j - i]
-            for i, bb in enumerate(bz, start=1):
-                acc += bb * u[j - i]
-            yest[j] = acc
-            er += (b[j] - acc) ** 2
+        er = _kernels.listing_error(az, bz, yest, u, b, s0 + k, last)       # compiled mirror, or None
+        if er is None:
+            er = 0.0
+            for j in range(s0 + k, last):           # listing J = 250+k .. 470
+                acc = 0.0
+                for i, a in enumerate(az, start=1):
+                    acc -= a * yest[j - i]
+                for i, bb in enumerate(bz, start=1):
+                    acc += bb * u[j - i]
+                yest[j] = acc
+                er += (b[j] - acc) ** 2
         errs[k - 1] = er if np.isfinite(er) else 1e10
     ermin, kbest = 1e10, max_delay_steps + 1   # Fortran: K = 31 after the DO loop
     for j in range(max_delay_steps):
@@ -254,7 +329,7 @@ def _identify_1991(y, amplitude, step_index, h, models, max_delay_steps, progres
     N = y.size
     last = N - 30                                  # listing: 470 for N = 500
     yb = y - y[0]
-    bank = poisson_filter_coefficients(h, 1.0, 3, "zoh")
+    filters = _ListingFilters(h, 3)
     t = h * np.arange(N)
     U = _step_input(N, step_index, amplitude)
     cands, grid_rows = [], []
@@ -264,7 +339,7 @@ def _identify_1991(y, amplitude, step_index, h, models, max_delay_steps, progres
         bar = tqdm(total=len(models) * max_delay_steps, desc="identify_step (pmf-1991)")
     for model in models:
         n, _ = MODEL_STRUCTURES[model]
-        den, num, k, err, errs, b = _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, bank.filter,
+        den, num, k, err, errs, b = _tmodel(model, yb, amplitude, step_index, h, max_delay_steps, last, filters,
                                             bar.update if bar else None)
         valid = err < 1e10
         grid_rows.append(np.where(errs >= 1e10, np.inf, errs))

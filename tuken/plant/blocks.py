@@ -294,11 +294,18 @@ class FiringDelay:
 class Combustion:
     """Eq 3.6 ``T_E = K_e q e^{-T_f s}`` with the full-load curve and a turbocharger lag.
 
-    Indicated torque (ft-lb) from the delayed fuel ``q`` (mm^3/stroke): a fraction
-    ``turbo_fraction`` of the torque follows the fuel through a first-order boost lag of
-    ``turbo_tau_s`` (the engine is "very lightly turbocharged", Section 6.6); without the
-    turbocharger that fraction is absent and the full-load fuel is lower by
-    ``na_full_load_factor``.
+    Indicated torque (ft-lb) from the delayed fuel ``q`` (mm^3/stroke): a share of the
+    torque follows the fuel through a first-order boost lag of ``turbo_tau_s`` (the engine
+    is "very lightly turbocharged", Section 6.6); without the turbocharger that share is
+    absent and the full-load fuel is lower by ``na_full_load_factor``.
+
+    The lagged share grows with the boost the turbocharger has built: it is
+    ``turbo_fraction * min(1, z / boost_fuel_mm3)``, ``z`` the lagged fuel (the exhaust
+    energy that drives the turbine follows the fuel) and ``boost_fuel_mm3`` the full-load
+    fuel at rated speed.  Near idle and no load the turbine does not spin up, so the
+    torque follows the fuel without the boost lag; at full load the share is the whole
+    ``turbo_fraction``.  The steady torque is ``K_e q`` at every load either way.  With
+    ``boost_fuel_mm3 = None`` the share is the constant ``turbo_fraction``.
 
     Parameters
     ----------
@@ -311,13 +318,17 @@ class Combustion:
     turbo_tau_s : float
         Boost lag (s).
     turbocharged : bool
+    boost_fuel_mm3 : float, optional
+        Fuel per stroke at which the lagged share reaches ``turbo_fraction`` (None: constant share).
     """
 
-    def __init__(self, dt: float, ke: float, turbo_fraction: float, turbo_tau_s: float, turbocharged: bool = True):
+    def __init__(self, dt: float, ke: float, turbo_fraction: float, turbo_tau_s: float, turbocharged: bool = True,
+                 boost_fuel_mm3: float | None = None):
         self.ke = float(ke)
         self.turbocharged = bool(turbocharged)
         self.eps = float(turbo_fraction) if turbocharged else 0.0
         self.a = math.exp(-dt / turbo_tau_s) if turbo_tau_s > 0 else 0.0
+        self.inv_qb = 0.0 if boost_fuel_mm3 is None else 1.0 / float(boost_fuel_mm3)
         self.z = 0.0
 
     def reset(self, q: float) -> None:
@@ -342,7 +353,11 @@ class Combustion:
             Indicated torque (ft-lb).
         """
         z = self.z
-        te = self.ke * ((1.0 - self.eps) * q + self.eps * z)
+        e = self.eps
+        if self.inv_qb:
+            b = z * self.inv_qb
+            e = e * (1.0 if b > 1.0 else (b if b > 0.0 else 0.0))
+        te = self.ke * ((1.0 - e) * q + e * z)
         self.z = self.a * z + (1.0 - self.a) * q
         return te
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from .engine import EngineDynoPlant, PlantParameters
 
-__all__ = ["TARGETS", "FREE_PARAMETERS", "step_records", "band_speeds", "static_gains", "save_calibration"]
+__all__ = ["TARGETS", "FINGERPRINT", "FREE_PARAMETERS", "step_records", "band_speeds", "static_gains", "save_calibration"]
 
 # --------------------------------------------------------------------------------------
 # printed calibration targets (reference data, Tuken 1991)
@@ -60,12 +60,30 @@ TARGETS = {
     "eq_6_24": {"num": (39.94, 50.10), "den": (1.0, 14.52, 61.10), "delay_s": 0.40},
 }
 
+#: The engine's identification fingerprint (what the cell is calibrated to and checked
+#: against, :func:`tuken.ident.calibration.fingerprint`), from the open-loop identification
+#: results only: Tables 6.1-6.4 and B.1-B.2 at idle, Tables 6.8-6.9 in the speed bands.
+#: The printed poles and second-order tests are read from :mod:`tuken.reference`.
+FINGERPRINT = {
+    # Tables B.1/B.2: models 2 or 3 won 8 of the 10 tests on each path, model 5 two, model 6 none
+    "models_2_3_min_share": 0.6,
+    "model_6_max_share": 0.1,
+    # Section 6.1 and Tables B.1/B.2: the identified delays ranged 0.36-0.44 s
+    "delay_range_s": (0.36, 0.44),
+    "delay_min_share": 0.8,
+    # Tables B.1/B.2: SSE of the selected (mostly second-order) models; the cell's model-2 SSE
+    # must lie within half to twice this range
+    "model2_sse_printed": {"throttle": (316.0, 393.0), "speed": (149.0, 288.0)},
+    "sse_factor": 2.0,
+    # Tables 6.8/6.9: the band models are model 3 (b_1 s + b_2)/(s^2 + a_1 s + a_2) in all five bands
+    "band_model": 3,
+}
+
 #: parameters adjusted by :func:`calibrate`, with (lower, upper) bounds in their units
 FREE_PARAMETERS = {
     "act_latency_s": (0.0, 0.30),
+    "gov_beta_ns_m": (130.0, 3000.0),
     "injection_lag_s": (0.0, 0.20),
-    "gov_me_kg": (0.2, 5.0),
-    "gov_beta_ns_m": (5.0, 3000.0),
     "gov_kl_n_in": (10.0, 600.0),
     "gov_km_mm3_m": (1500.0, 60000.0),
     "gov_lam": (0.0, 0.3),

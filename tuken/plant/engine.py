@@ -14,6 +14,52 @@ Signal flow within one period (Fig 3.2): actuator -> governor (Eqs 3.1-3.4, with
 speed of the start of the period) -> fuel -> firing delay (Eq 3.5) -> combustion (Eq
 3.6, full-load curve, turbo lag) -> inertia, friction and dynamometer controller (Eqs
 3.7-3.9) -> load cell, prefilter, noise, 12-bit converter.
+
+Why the idle step records look second order (the identification fingerprint)
+----------------------------------------------------------------------------
+The cell is calibrated so that the listing's own identification of its ``IDENT`` records
+(``identify_step(method="pmf-1991")``: ``parest``/``tmodel1-6``) behaves as it did on the
+engine (:data:`tuken.plant.calibrate.FINGERPRINT`, checked by
+:func:`tuken.ident.calibration.fingerprint`): second-order models win the least-SSE search,
+model 6 does not, the delays are 0.36-0.44 s and the residual SSE is of the printed size
+(Tables 6.1-6.4, B.1-B.2).  Four parts of the model decide it; each is set by a physical
+argument, none from a closed-loop result:
+
+* **Noise spectrum.** Most of the torque channel's noise is white at the converter input
+  (``adc_noise_ftlb``): the prefilter sits at the load-cell amplifier, and the line from
+  there to the RTI-820 board picks up broadband interference (the thyristor drive of the
+  DC dynamometer, the PC itself) that nothing filters before the converter; sampled at 50 Hz
+  it is white.  The load-cell noise ahead of the prefilter (``torque_noise_ftlb_rthz``) and
+  the cycle-to-cycle combustion torque (``combustion_noise_ftlb``, smoothed by the inertia
+  and the speed loop) are small.  Noise that has passed the 1.45 rad/s prefilter wanders
+  with a 0.7-s correlation time; over the 4.4-s ``parest`` window the third-order models
+  with zeros fit that wander, and model 6 wins nearly every test -- which it never did on
+  the engine, whose selected-model SSEs (316-393 and 149-288 over some 200 samples) are
+  those of a broadband noise of about 1 ft-lb.
+* **Dynamometer speed controller.** The PI controller's zero (``K_i/K_p`` = 1.52 rad/s,
+  integral time 0.66 s) sits next to the prefilter pole (1.45 rad/s), and the reference
+  lag (``dyno_tau_r_s`` = 0.64 s) next to the zero ``K_g/J'`` that the governor droop puts
+  into the speed path (1.6 rad/s).  So each path's three slow poles (prefilter and speed
+  loop) and its zero nearly cancel to a second-order response.  The engine's own
+  third-order fits show such near-cancelling pairs: a pole at -1.03 beside a zero at -1.47
+  (Table 6.2, case 5), -0.48 beside -0.54 (Table 6.4, case 5), -1.13 beside -1.29
+  (case 6).  With the integral time far from the prefilter's time constant (the earlier
+  calibration: zero at 3.5 rad/s) the records are third order and models 5-6 win.
+* **Turbocharger.** The boost lag acts on a share of the torque that grows with the boost
+  built (:class:`~tuken.plant.blocks.Combustion`): near idle and no load the turbine does
+  not spin up.  A constant 10 % share with a 1-s lag added a slow tail to the idle step
+  records that no second-order model fits.
+* **Governor.** The flyweight governor is damped (``gov_beta_ns_m`` = 85 N s/m with
+  ``gov_me_kg`` = 2 kg and ``gov_k_n_m`` = 2000 N/m: damping ratio 0.68 at 5 Hz; the
+  sleeve moves in the pump's fuel), so the rack does not ring; the earlier calibration had
+  traded a lightly damped 3-Hz governor mode (damping 0.14) for lag.
+
+What remains off (the fingerprint's failing items, reported by
+:func:`~tuken.ident.calibration.fingerprint`): the model-2 damping of the cell's records
+is about 1.2 (throttle) and 1.1 (speed) against the engine's 0.89 and 0.66, and model 6
+still wins a third or more of the idle records.  A less damped speed loop brings the
+damping to the printed values but makes the records third order again (model 6 in nine of
+ten), so the cell keeps the second-order records.
 """
 from __future__ import annotations
 
@@ -128,7 +174,10 @@ class EngineDynoPlant:
                                  kl_n_in=p.gov_kl_n_in, area_m2=p.gov_area_m2, kt_pa_s=p.gov_kt_pa_s,
                                  f0_n=p.gov_f0_n, km_mm3_m=p.gov_km_mm3_m, x_max_m=p.gov_x_max_m)
         self.delay = FiringDelay(DT, extra_s=p.injection_lag_s, scale=p.firing_delay_scale)
-        self.combustion = Combustion(DT, p.ke_ftlb_mm3, p.turbo_fraction, p.turbo_tau_s, turbocharged)
+        rated = FULL_LOAD_RPM.index(2200.0)
+        boost_q = (FULL_LOAD_FTLB[rated] + p.friction_t0_ftlb + p.friction_b_ftlb_rpm * 2200.0) / p.ke_ftlb_mm3
+        self.combustion = Combustion(DT, p.ke_ftlb_mm3, p.turbo_fraction, p.turbo_tau_s, turbocharged,
+                                     boost_fuel_mm3=boost_q)
         self.dyno = InertiaDyno(DT, inertia_slugft2=p.inertia_slugft2, b_ftlb_rpm=p.friction_b_ftlb_rpm,
                                 tf0_ftlb=p.friction_t0_ftlb, kp_ftlb_rpm=p.dyno_kp_ftlb_rpm,
                                 ki_ftlb_rpms=p.dyno_ki_ftlb_rpms, tau_c_s=p.dyno_tau_c_s, tau_r_s=p.dyno_tau_r_s)
@@ -292,7 +341,10 @@ class EngineDynoPlant:
             te += self._cn
         self.te = te
         d.update(te, self._reference_delayed())
-        self.tq_meas = self.prefilter.update(d.tl, self._normal() if self.noise else 0.0)
+        tq = self.prefilter.update(d.tl, self._normal() if self.noise else 0.0)
+        if self.noise and self.params.adc_noise_ftlb:
+            tq += self.params.adc_noise_ftlb * self._normal()   # white at the converter input
+        self.tq_meas = tq
         self.t = t + self.dt
         self._update_outputs()
 

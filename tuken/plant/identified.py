@@ -72,8 +72,10 @@ Static parts (from the physical cell, :mod:`tuken.plant.engine`)
 
 Measurement noise
 -----------------
-The physical cell's noise model -- white load-cell noise through the prefilter plus
-the first-order combustion-torque noise through the prefilter -- scaled by one factor so
+The physical cell's noise model -- white load-cell noise through the prefilter, the
+first-order combustion-torque noise through the prefilter, and the white pickup at the
+converter input after the prefilter (``adc_noise_ftlb``, the largest part: see
+:mod:`tuken.plant.engine`) -- scaled by one factor so
 that its stationary standard deviation with the 1.45 rad/s prefilter is
 ``sqrt((SSE_6.1 + SSE_6.3) / (2 N_SSE))`` = ``sqrt((355 + 224)/400)`` = 1.20 ft-lb: the
 printed residual sums of squares of the selected second-order model (case 2) of the two
@@ -316,7 +318,7 @@ def _phys_noise_std(p: PlantParameters, w: float) -> float:
     q = math.exp(-w * DT)
     c = p.combustion_noise_ftlb
     comb = (1 - q) ** 2 * c * c * (1 + a * q) / ((1 - a * q) * (1 - q * q))
-    return math.sqrt(ou * ou + comb)
+    return math.sqrt(ou * ou + comb + p.adc_noise_ftlb ** 2)
 
 
 def _discrete(models: IdentifiedModels):
@@ -375,6 +377,7 @@ class IdentifiedPlant(EngineDynoPlant):
         self.prefilter.gn *= self.noise_scale
         self.prefilter.sigma *= self.noise_scale
         self._cn_g *= self.noise_scale
+        self._adc = p.adc_noise_ftlb * self.noise_scale   # white pickup at the converter input
         self._cnf = 0.0                      # combustion noise after the prefilter
         self._pq = math.exp(-self.prefilter_rad_s * DT)
         self.latency = p.act_latency_s
@@ -491,6 +494,8 @@ class IdentifiedPlant(EngineDynoPlant):
                 self._cn = self._cn_a * self._cn + self._cn_g * self._normal()
                 self._cnf = self._pq * self._cnf + (1 - self._pq) * self._cn
             n = pf.n + self._cnf
+            if self._adc:
+                n += self._adc * self._normal()
         self.tq_meas = y + n
         self.t = t + self.dt
         self._update_outputs()

@@ -33,7 +33,8 @@ class PlantParameters:
     ``dyno_tau_r_s`` (reference lag), ``dyno_ref_delay_s`` (dead time of the controller's
     reference input).  Measurement: ``torque_noise_ftlb_rthz`` load-cell
     noise density, ``combustion_noise_ftlb`` cycle-to-cycle torque variation (std),
-    ``combustion_noise_tau_s``, ``speed_noise_rpm``.
+    ``combustion_noise_tau_s``, ``speed_noise_rpm``, ``adc_noise_ftlb`` (std of the white
+    noise the torque signal picks up between the prefilter and the converter).
     """
 
     act_latency_s: float = 0.10
@@ -72,6 +73,7 @@ class PlantParameters:
     combustion_noise_ftlb: float = 1.0
     combustion_noise_tau_s: float = 0.1
     speed_noise_rpm: float = 1.0
+    adc_noise_ftlb: float = 0.0
 
     def __post_init__(self):
         for f in fields(self):
@@ -86,7 +88,7 @@ class PlantParameters:
             if getattr(self, name) <= 0:
                 raise ValueError(f"plant parameter {name} must be positive, got {getattr(self, name)!r}")
         for name in ("act_latency_s", "injection_lag_s", "dyno_ref_delay_s", "firing_delay_scale", "torque_noise_ftlb_rthz",
-                     "combustion_noise_ftlb", "speed_noise_rpm", "friction_b_ftlb_rpm", "friction_t0_ftlb",
+                     "combustion_noise_ftlb", "speed_noise_rpm", "adc_noise_ftlb", "friction_b_ftlb_rpm", "friction_t0_ftlb",
                      "gov_lam", "gov_area_m2", "gov_kt_pa_s"):
             if getattr(self, name) < 0:
                 raise ValueError(f"plant parameter {name} must be >= 0, got {getattr(self, name)!r}")

@@ -378,3 +378,8 @@ def delay_sources(contrib: dict):
                  fontsize=9)
     fig.tight_layout()
     return fig
+
+
+from . import readable_figures  # noqa: E402
+
+readable_figures(globals())

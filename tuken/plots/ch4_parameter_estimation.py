@@ -338,3 +338,8 @@ def plot_family(fam: NoiseFamily, truth: float | None = None, printed=None, ax=N
     ax.set_title(f"mean ± spread over seeds {list(fam.seeds)}", fontsize=9)
     fig.tight_layout()
     return fig
+
+
+from . import readable_figures  # noqa: E402
+
+readable_figures(globals())

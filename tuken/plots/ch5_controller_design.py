@@ -306,3 +306,8 @@ def structure_family(b, a, h=0.2, tau=0.30, observer="search"):
     axs[0, 1].legend(fontsize="small")
     fig.tight_layout()
     return fig
+
+
+from . import readable_figures  # noqa: E402
+
+readable_figures(globals())

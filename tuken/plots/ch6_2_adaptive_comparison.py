@@ -129,14 +129,16 @@ def fig_ttests(rows, alpha: float = 0.10):
     for ax, comp in zip(axes, comps):
         rr = [r for r in rows if r.comparison == comp]
         x = np.arange(len(rr))
-        t = np.array([max(r.t, 1e-2) for r in rr])
+        t = np.array([max(r.t, 1e-2) if np.isfinite(r.t) else 1e-2 for r in rr])   # no test: shown at the floor
         ax.bar(x, t, color=["C2" if r.significant else "0.7" for r in rr])
         for xi, r, ti in zip(x, rr, t):
             if r.printed_significant is None:
                 ax.plot(xi, ti * 1.25, "kx", ms=6)
             else:
                 ax.plot(xi, ti * 1.25, "o", ms=6, mec="k", mfc="k" if r.printed_significant else "none")
-        ax.axhline(rr[0].t_crit, color="C3", ls="--", lw=1)
+        tc = next((r.t_crit for r in rr if np.isfinite(r.t_crit)), None)
+        if tc is not None:
+            ax.axhline(tc, color="C3", ls="--", lw=1)
         ax.set_yscale("log")
         ax.set_xticks(x)
         ax.set_xticklabels([f"{r.variable} {r.statistic}" for r in rr], rotation=60, fontsize=9)
@@ -195,21 +197,47 @@ def fig_appendix_b(table: str = "B.3"):
     return fig
 
 
+def tracking_title(v) -> str:
+    """A panel title of :func:`fig_tracking`: the torque statistics of a completed run, or where and why
+    a run stopped (a stopped run has no statistics: never "nan")."""
+    head = f"{v.strategy}, simulated test cell, seed {v.seed}: "
+    if not v.completed:
+        ok = np.flatnonzero(np.isfinite(v.torque_ftlb))
+        t = float(v.time_s[ok[-1]]) if ok.size else 0.0
+        why = v.stop_text.split(": ", 1)[-1] if v.stop_text else "stopped"
+        return head + f"stopped at {t:.0f} s ({why[:70]})"
+    return head + (f"torque SE {v.items['torque_se']:.1f} ft-lb, m {v.items['torque_m']:.3f}, "
+                   f"r² {v.items['torque_r2']:.3f}")
+
+
 def fig_tracking(views, window=None):
-    """Reference vs measured engine torque for several short cycle runs (``tuken.widgets.ch6_2_adaptive_comparison.CycleView``)."""
+    """Reference vs measured engine torque for several short cycle runs (``tuken.widgets.ch6_2_adaptive_comparison.CycleView``).
+
+    A run that stopped shows what it measured up to the stop, a dashed line at the stop, and the
+    reason in its title (:func:`tracking_title`); the window starts earlier if every measured second of a
+    run lies before it."""
     import matplotlib.pyplot as plt
     views = list(views)
     fig, axes = plt.subplots(len(views), 1, figsize=(10, 1.9 * len(views) + 0.6), sharex=True, squeeze=False)
+    lo = None if window is None else window[0]
+    for v in views:
+        ok = np.flatnonzero(np.isfinite(v.torque_ftlb))
+        if lo is not None and ok.size and v.time_s[ok[-1]] < lo:
+            lo = max(0.0, float(v.time_s[ok[-1]]) - 20.0)
     for ax, v in zip(axes[:, 0], views):
         ax.plot(v.time_s, v.ref_torque_ftlb, color="k", lw=0.7, label="reference")
         ax.plot(v.time_s, v.torque_ftlb, color="C1", lw=0.7, label="measured")
-        ax.set_ylabel("ft-lb")
-        ax.set_title(f"{v.strategy}, simulated test cell, seed {v.seed}: torque SE {v.items['torque_se']:.1f} "
-                     f"ft-lb, m {v.items['torque_m']:.3f}, r² {v.items['torque_r2']:.3f}", fontsize=8)
+        if not v.completed:
+            ok = np.flatnonzero(np.isfinite(v.torque_ftlb))
+            if ok.size:
+                ax.axvline(float(v.time_s[ok[-1]]), color="C3", lw=1.0, ls="--")
+        ax.set_ylabel("ft-lb", fontsize=9)
+        ax.set_title(tracking_title(v), fontsize=9)
+        ax.tick_params(labelsize=9)
         ax.grid(True, alpha=0.3)
         if window is not None:
-            ax.set_xlim(*window)
-    axes[0, 0].legend(fontsize=7, loc="upper right")
-    axes[-1, 0].set_xlabel("cycle time (s)")
+            ax.set_xlim(lo, window[1])
+    axes[0, 0].legend(fontsize=9, loc="upper right")
+    axes[-1, 0].set_xlabel("cycle time (s)", fontsize=9)
     fig.tight_layout()
     return fig

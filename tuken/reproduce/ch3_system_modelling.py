@@ -46,7 +46,7 @@ from ..cycle import JOHN_DEERE_4276T
 __all__ = ["TABLES", "LISTING", "SEEDS", "BAND_SEED", "PREFILTER_65_SEED", "OneShotTest", "one_shot",
            "campaign", "bands", "prefilter_65", "inertia_from_simulation", "delay_contributions", "table_3_1", "eq_3_5_delay",
            "listing_constants", "calibration_idle", "calibration_campaign", "calibration_prefilter_65",
-           "calibration_bands", "b_spread"]
+           "calibration_bands", "calibration_fingerprint", "b_spread"]
 
 #: listing constants not (yet) in :mod:`tuken.reference`, typed from the seed text
 #: (value, line of /work/shared/seed/000_e9f129a275f5b287.txt, the Fortran text)
@@ -285,33 +285,42 @@ def table_3_1() -> ComparisonTable:
 
 # ----------------------------------------------------------------------------- Eq 3.5
 def eq_3_5_delay() -> ComparisonTable:
-    """Eq 3.5 at the band-centre speeds against the delays identified in Tables 6.1, 6.8 and 6.9."""
+    """Eq 3.5 at the band-centre speeds beside the delays identified in Tables 6.1, 6.8 and 6.9.
+
+    Evidence, not a reproduction: Eq 3.5 gives the firing delay, one part of the loop delay that
+    the identification estimates (actuator, governor, dynamometer and measurement delays are
+    others), so the two are different quantities and these rows are not counted on the scorecard
+    (``counted=False``; the dissertation prints no firing-delay number to reproduce)."""
     from tuken.plant import firing_delay_s
     rows = []
     t61 = reference.load("6.1").as_dicts()[1]
     rows.append(Comparison("Table 6.1", "throttle-torque delay at idle (case 2) vs Eq 3.5 at 1200 rpm",
                            t61["T_f"], firing_delay_s(1200.0), reference.half_unit(t61["T_f"]), unit="s",
-                           reason="Eq 3.5 = 45/N s for h = 4, e = 4: 0.0375 s, a tenth of the identified delay",
-                           fixed_status="not reproduced"))
+                           reason="a different quantity, not counted: Eq 3.5 = 45/N s for h = 4, e = 4 "
+                                  "(0.0375 s) is the firing part of the identified loop delay",
+                           counted=False))
     for tab, key, name in (("6.8", "T_f", "throttle-torque"), ("6.9", "T_d", "speed-torque")):
         for r in reference.load(tab).as_dicts():
             c = 0.5 * (r["speed_low"] + r["speed_high"])
             rows.append(Comparison(f"Table {tab}", f"{name} delay {r['speed_low']}-{r['speed_high']} rpm vs "
                                    f"Eq 3.5 at {c:.0f} rpm", r[key], firing_delay_s(c),
                                    reference.half_unit(r[key]), unit="s",
-                                   reason="Eq 3.5 falls with speed (45/N s); the identified delay rises",
-                                   fixed_status="not reproduced"))
+                                   reason="a different quantity, not counted: Eq 3.5 falls with speed "
+                                          "(45/N s); the identified loop delay rises",
+                                   counted=False))
     for tab, key, name in (("6.8", "T_f", "throttle-torque"), ("6.9", "T_d", "speed-torque")):
         rr = reference.load(tab).as_dicts()
         c0, c1 = [0.5 * (r["speed_low"] + r["speed_high"]) for r in (rr[0], rr[-1])]
         rows.append(Comparison(f"Table {tab}", f"{name} delay change from {c0:.0f} to {c1:.0f} rpm vs Eq 3.5's",
                                rr[-1][key] - rr[0][key], firing_delay_s(c1) - firing_delay_s(c0), 0.01, unit="s",
-                               reason="opposite sign: Eq 3.5 cannot explain the trend of the identified delay",
-                               fixed_status="not reproduced"))
+                               reason="a different quantity, not counted: opposite sign, so the firing delay "
+                                      "cannot explain the trend of the identified loop delay",
+                               counted=False))
     return ComparisonTable("Eq 3.5 (firing delay) against the identified delays", tuple(rows),
-                           note="always not reproduced: Eq 3.5 is ten times too small and falls with speed "
-                                "(finding 2); in the cell the delay comes from the actuator latency and the "
-                                "dynamometer controller's reference dead time plus prefilter lag")
+                           note="not counted on the scorecard: Eq 3.5's firing delay is one part of the loop "
+                                "delay the tables identify. It is ten times smaller and falls with speed; in the "
+                                "cell the rest of the delay comes from the actuator latency and the dynamometer "
+                                "controller's reference dead time plus prefilter lag")
 
 
 # ----------------------------------------------------------------------------- listing constants
@@ -459,6 +468,33 @@ def calibration_bands() -> ComparisonTable:
                                 "10-14; relative tolerance 50 % of the printed slope, consistent up to the cap of 50 % (cell rule)")
 
 
+def calibration_fingerprint() -> ComparisonTable:
+    """The engine's identification fingerprint on both cells: the calibration targets of the cells.
+
+    Every item of :func:`tuken.ident.calibration.fingerprint` (20 idle seeds per path and five
+    band tests per cell, the listing's estimator ``"pmf-1991"``) is one row.  The cells are
+    calibrated to these items, so the rows are labelled by construction and never counted as
+    reproduced; an item the cell misses is a *calibration failure*, said so in the row's reason
+    (and counted by :meth:`tuken.scorecard.Scorecard.calibration_failures`).
+    """
+    from tuken.ident.calibration import fingerprint
+    rows = []
+    for cell in ("physical", "identified"):
+        fp = fingerprint(cell)
+        for it in fp.items:
+            # the item's own verdict is the row's status; a missed target then becomes a calibration
+            # failure (tuken.reproduce._rules.classify), a met one a row by construction
+            rows.append(Comparison(it.source, f"{cell} cell, {it.name} (target {it.target})", float(it.reference),
+                                   float(it.value), kind="cell",
+                                   fixed_status="reproduced" if it.passed else "not reproduced",
+                                   reason=f"achieved {it.achieved}; {it.rule}"))
+    return ComparisonTable("Calibration: the engine's identification fingerprint on both cells (pmf-1991)",
+                           tuple(rows),
+                           note="20 idle IDENT records per path and cell (seeds 0-19) and one per speed band, "
+                                "identified with the listing's estimator; the cells are calibrated to these "
+                                "items (by construction); a missed item is a calibration failure")
+
+
 TABLES = {
     "table3.1-derived": table_3_1,
     "eq3.5-firing-delay": eq_3_5_delay,
@@ -467,6 +503,7 @@ TABLES = {
     "calibration-one-shot-campaign": calibration_campaign,
     "calibration-prefilter-6.5": calibration_prefilter_65,
     "calibration-speed-bands": calibration_bands,
+    "calibration-fingerprint": calibration_fingerprint,
 }
 
 

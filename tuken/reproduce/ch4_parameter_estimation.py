@@ -9,7 +9,7 @@ Groups (:data:`TABLES`):
 
 ``ch4-filter-constants``
     the ZOH discretisation of 1/(s+1)^(k+1), k = 0..3, at h = 0.02 s against the constants
-    typed into ``tmodel4``-``tmodel6`` (``bf1 .. afo4``); tolerance 1e-6 relative (issue 3).
+    typed into ``tmodel4``-``tmodel6`` (``bf1 .. afo4``); half a unit of the listing's last digit.
 ``eq4.20-from-eq4.19``
     exact ZOH sampling of Eq 4.19 at 50 Hz against Eq 4.20; tolerance half a unit of the
     printed last digit.
@@ -53,7 +53,7 @@ A2.  The full Monte Carlo (more seeds, longer records) is one call:
 from __future__ import annotations
 
 import html
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -65,7 +65,8 @@ from ..comparison import monte_carlo as monte_carlo_row
 from ..ident import MISOEstimator, identify_step, monte_carlo, poisson_filter_coefficients, step_record, zoh
 
 __all__ = ["TABLES", "LISTING_FILTER_CONSTANTS", "MC_SEEDS", "MC_SAMPLES", "MC_SAMPLES_TEXT",
-           "TABLE_4_2_READINGS", "ROUNDING_SAMPLES", "table_4_2_text_reading_table",
+           "TABLE_4_2_READINGS", "ROUNDING_SAMPLES", "MC_SEEDS_SECOND", "SIDE_SEEDS", "MC_GROUPS",
+           "second_seed_set_tables", "table_4_2_text_reading_table",
            "TABLE_4_2_LEVELS", "ELS_P0", "TABLE_4_3_LEVELS", "filter_constants_table", "eq_4_20_table",
            "table_4_2_table", "table_4_3_table", "eq_4_35_table", "table_6_1_model1_table",
            "table_4_2_monte_carlo", "table_4_3_monte_carlo", "side_by_side_4_2", "side_by_side_4_3",
@@ -87,7 +88,38 @@ LISTING_FILTER_CONSTANTS = {
     "afo3": (-3.767058134336995, 2712), "afo4": (0.923116346386636, 2713),
 }
 
-MC_SEEDS = tuple(range(5))
+#: the seeds of the scored Monte Carlo of Tables 4.2 and 4.3: enough that a second, disjoint set
+#: (:data:`MC_SEEDS_SECOND`) changes no status outside the borderline rows
+#: (``tests/test_reproduce_ch4_parameter_estimation.py::test_a_second_seed_set_changes_no_settled_status``)
+#: the same constants as the listing prints them (their digits fix the half unit of the rule)
+LISTING_FILTER_TEXT = {
+    "bf1": "0.0198013267",
+    "af1": "-.980198673306755",
+    "bs1": "0.197353227109592e-3",
+    "bs2": "0.19473931170301e-3",
+    "as1": "-1.960397346613511",
+    "as2": "0.9607894391522323",
+    "bt1": "0.131349244814061e-5",
+    "bt2": "0.517578714848144e-5",
+    "bt3": "0.127467285840344e-5",
+    "at1": "-2.940596019920266",
+    "at2": "2.88236831745697",
+    "at3": "-0.941764533584249",
+    "bfo1": "0.065608839472375e-7",
+    "bfo2": "0.710248151403192e-7",
+    "bfo3": "0.698974599311342e-7",
+    "bfo4": "0.062533999506398e-7",
+    "afo1": "-3.920794693227021",
+    "afo2": "5.764736634913939",
+    "afo3": "-3.767058134336995",
+    "afo4": "0.923116346386636",
+}
+
+MC_SEEDS = tuple(range(100))
+#: the second, disjoint seed set (:func:`second_seed_set_tables`)
+MC_SEEDS_SECOND = tuple(range(100, 200))
+#: the seeds of the side-by-side tables of every estimator (:func:`side_by_side_4_2`): not scored
+SIDE_SEEDS = tuple(range(5))
 #: P(0) of the ELS: the listing's ``rud`` starts every estimator at 1e10 I; with 1e3 (the
 #: ``tuken.ident`` default) ELS has not converged on the noise-free record in 500 samples
 #: (a1 = 1.35 instead of the exact 1.9404 the printed DMI 0 % row shows).
@@ -130,16 +162,33 @@ def _bank_constants() -> dict:
 
 
 def filter_constants_table() -> ComparisonTable:
-    """Eqs 4.6-4.8 / Fig 4.1: ZOH Poisson filters (h = 0.02 s, lam = 1) vs the listing's constants."""
+    """Eqs 4.6-4.8 / Fig 4.1: ZOH Poisson filters (h = 0.02 s, lam = 1) vs the listing's constants.
+
+    The recomputed rule: within half a unit of the last digit the listing prints; *consistent*
+    within the floating-point precision of our computation (four units in the last place of a
+    double), which is coarser than the half unit for a constant typed to 16 significant digits.
+    """
     ours = _bank_constants()
     rows = []
     for name, (val, line) in LISTING_FILTER_CONSTANTS.items():
         k = {"f": 0, "s": 1, "t": 2, "o": 3}[name[-2] if name[-2] in "fsto" else name[1]]
-        rows.append(Comparison("Listing (tmodel4-6)", f"{name} (1/(s+1)^{k + 1}, line {line})", val, ours[name],
-                               1e-6, relative=True,
-                               reason="exact ZOH of 1/(s+1)^(k+1) at h = 0.02 s (sampled step response)"))
+        printed = reference.PrintedNumber(LISTING_FILTER_TEXT[name])
+        ulp4 = 4 * float(np.spacing(abs(ours[name])))
+        hu = printed.half_unit
+        rel = abs(ours[name] / float(printed) - 1)
+        row = Comparison("Listing (tmodel4-6)", f"{name} (1/(s+1)^{k + 1})", printed, ours[name], hu,
+                         reach=ulp4 if ulp4 > hu else None, key=f"Listing tmodel4-6 | {name}",
+                         reason=f"exact ZOH of 1/(s+1)^(k+1) at h = 0.02 s (sampled step response); "
+                                f"relative deviation {rel:.1e}")
+        if row.borderline:
+            row = replace(row, borderline_reason="the deviation is within the precision of a double of the "
+                                                 "printed half unit, so which side of it the value falls on "
+                                                 "is rounding noise")
+        rows.append(row)
     return ComparisonTable("Poisson filter constants: computed vs typed in the listing", tuple(rows),
-                           note="Tolerance 1e-6 relative (issue 3). numerator z^0 terms are 0 (ZOH).")
+                           note="recomputed rule at the listing's own digits: half a unit of the last printed "
+                                "digit; consistent within four units in the last place of a double. "
+                                "Numerator z^0 terms are 0 (ZOH).")
 
 
 # -------------------------------------------------------------------------- Eq 4.20
@@ -163,17 +212,20 @@ def eq_4_20_table() -> ComparisonTable:
 
 
 # ---------------------------------------------------------------- Tables 4.2 / 4.3
-@lru_cache(maxsize=4)
-def table_4_2_monte_carlo(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS):
-    """:func:`tuken.ident.monte_carlo` at the Table 4.2 noise levels, all four methods."""
-    return monte_carlo(TABLE_4_2_LEVELS, n_samples, tuple(seeds), methods=("pmf-zoh", "pmf", "els", "srivc"),
-                       els_p0=ELS_P0)
+@lru_cache(maxsize=8)
+def table_4_2_monte_carlo(n_samples: int = MC_SAMPLES, seeds: tuple = SIDE_SEEDS,
+                          methods: tuple = ("pmf-zoh", "pmf", "els", "srivc")):
+    """:func:`tuken.ident.monte_carlo` at the Table 4.2 noise levels (default: all four methods,
+    :data:`SIDE_SEEDS`; the scored table runs ``pmf`` and ``els`` over :data:`MC_SEEDS`)."""
+    return monte_carlo(TABLE_4_2_LEVELS, n_samples, tuple(seeds), methods=tuple(methods), els_p0=ELS_P0)
 
 
-@lru_cache(maxsize=4)
-def table_4_3_monte_carlo(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS):
-    """:func:`tuken.ident.monte_carlo` at the Table 4.3 (NSR, tau) levels, PMF and SRIVC."""
-    return monte_carlo(TABLE_4_3_LEVELS, n_samples, tuple(seeds), methods=("pmf-zoh", "pmf", "srivc"))
+@lru_cache(maxsize=8)
+def table_4_3_monte_carlo(n_samples: int = MC_SAMPLES, seeds: tuple = SIDE_SEEDS,
+                          methods: tuple = ("pmf-zoh", "pmf", "srivc")):
+    """:func:`tuken.ident.monte_carlo` at the Table 4.3 (NSR, tau) levels (default: PMF variants and
+    SRIVC, :data:`SIDE_SEEDS`; the scored table runs ``pmf`` over :data:`MC_SEEDS`)."""
+    return monte_carlo(TABLE_4_3_LEVELS, n_samples, tuple(seeds), methods=tuple(methods))
 
 
 def _mc_rows(source, label, printed_row, mean, std, n_seeds, reason):
@@ -182,7 +234,8 @@ def _mc_rows(source, label, printed_row, mean, std, n_seeds, reason):
         p = printed_row[col]
         mu, sd = float(mean[j] * _SCALE[j]), float(std[j] * _SCALE[j])
         unit = "x1e-3" if col.startswith("b") else ""
-        rows.append(monte_carlo_row(source, f"{label} {col}", p, mu, sd, _half(p), unit=unit,
+        rows.append(monte_carlo_row(source, f"{label} {col}", p, mu, sd, _half(p), n_runs=n_seeds, unit=unit,
+                                    key=f"{source} | {label} | {col}",
                                     reason=f"mean of {n_seeds} seeds, spread of one run {sd:.4g}; {reason}"))
     return rows
 
@@ -190,7 +243,7 @@ def _mc_rows(source, label, printed_row, mean, std, n_seeds, reason):
 def table_4_2_table(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> ComparisonTable:
     """Table 4.2: CMI (PMF) and DMI (ELS) at every printed NSR, seeded Monte Carlo of ``n_samples``
     samples per record (the text gives no record length: :data:`TABLE_4_2_READINGS`)."""
-    mc = table_4_2_monte_carlo(n_samples, tuple(seeds))
+    mc = table_4_2_monte_carlo(n_samples, tuple(seeds), ("pmf", "els"))
     t = reference.load("4.2")
     reading = TABLE_4_2_READINGS.get(n_samples, "a record length of the caller's choice")
     rows = []
@@ -201,8 +254,15 @@ def table_4_2_table(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> Com
                else f"recursive ELS (Eqs 4.21-4.24), P(0) = 1e10, N = {n_samples:d}, NSR = var(e)/var(u)")
         rows += _mc_rows("Table 4.2", f"{r['method']} NSR {r['NSR']}%", r, mc.mean[method][i], mc.std[method][i],
                          len(mc.seeds), f"{why}; N read as {reading}")
-    return ComparisonTable(f"Table 4.2: PMF vs ELS, seeded Monte Carlo (seeds {list(mc.seeds)}, N = {n_samples}: "
+    return ComparisonTable(f"Table 4.2: PMF vs ELS, seeded Monte Carlo ({_seed_text(mc.seeds)}, N = {n_samples}: "
                            f"{reading})", tuple(rows), note=RULES["monte-carlo"])
+
+
+def _seed_text(seeds) -> str:
+    seeds = tuple(seeds)
+    if seeds == tuple(range(seeds[0], seeds[0] + len(seeds))):
+        return f"{len(seeds)} seeds, {seeds[0]}-{seeds[-1]}"
+    return f"seeds {list(seeds)}"
 
 
 def table_4_2_text_reading_table(seeds: tuple = MC_SEEDS) -> ComparisonTable:
@@ -213,8 +273,8 @@ def table_4_2_text_reading_table(seeds: tuple = MC_SEEDS) -> ComparisonTable:
 
 def table_4_3_table(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> ComparisonTable:
     """Table 4.3: PMF in coloured noise (white noise through 1/(tau s + 1), Fig 4.5)."""
-    mc3 = table_4_3_monte_carlo(n_samples, tuple(seeds))
-    mc2 = table_4_2_monte_carlo(n_samples, tuple(seeds))
+    mc3 = table_4_3_monte_carlo(n_samples, tuple(seeds), ("pmf",))
+    mc2 = table_4_2_monte_carlo(n_samples, tuple(seeds), ("pmf", "els"))
     t = reference.load("4.3")
     rows = []
     for r in t.as_dicts():
@@ -227,7 +287,7 @@ def table_4_3_table(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> Com
             label = f"NSR {r['NSR']}% tau {r['tau']} s"
         rows += _mc_rows("Table 4.3", label, r, mean, std, len(mc3.seeds),
                          f"PMF LS (FOH output), coloured noise scaled to var(u), N = {n_samples:d}")
-    return ComparisonTable(f"Table 4.3: PMF in coloured noise, seeded Monte Carlo (seeds {list(mc3.seeds)}, "
+    return ComparisonTable(f"Table 4.3: PMF in coloured noise, seeded Monte Carlo ({_seed_text(mc3.seeds)}, "
                            f"N = {n_samples})", tuple(rows),
                            note=RULES["monte-carlo"])
 
@@ -277,7 +337,7 @@ def _pack(mc, i, m):
     return (np.asarray(mc.mean[m][i]) * _SCALE, np.asarray(mc.std[m][i]) * _SCALE)
 
 
-def side_by_side_4_2(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> SideBySide:
+def side_by_side_4_2(n_samples: int = MC_SAMPLES, seeds: tuple = SIDE_SEEDS) -> SideBySide:
     """Table 4.2 printed beside pmf-zoh (the listing's filters), pmf, els and srivc."""
     mc = table_4_2_monte_carlo(n_samples, tuple(seeds))
     t = reference.load("4.2")
@@ -294,7 +354,7 @@ def side_by_side_4_2(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> Si
                            "estimators and SRIVC, DMI rows with ELS.")
 
 
-def side_by_side_4_3(n_samples: int = MC_SAMPLES, seeds: tuple = MC_SEEDS) -> SideBySide:
+def side_by_side_4_3(n_samples: int = MC_SAMPLES, seeds: tuple = SIDE_SEEDS) -> SideBySide:
     """Table 4.3 printed beside pmf-zoh, pmf and srivc."""
     mc3 = table_4_3_monte_carlo(n_samples, tuple(seeds))
     t = reference.load("4.3")
@@ -542,3 +602,28 @@ def table_identities(n_samples: int = 400, seed: int = 0, lam: float = 1.0, h: f
 from ._rules import scored_tables  # noqa: E402
 
 TABLES = scored_tables(TABLES, globals())
+
+#: the Monte Carlo groups and their table functions (re-scored with :data:`MC_SEEDS_SECOND`)
+MC_GROUPS = {"table4.2-monte-carlo": lambda seeds: table_4_2_table(MC_SAMPLES, seeds),
+             "table4.2-monte-carlo-N250": lambda seeds: table_4_2_table(MC_SAMPLES_TEXT, seeds),
+             "table4.3-monte-carlo": lambda seeds: table_4_3_table(MC_SAMPLES, seeds)}
+
+
+def second_seed_set_tables() -> dict:
+    """Every Monte Carlo group scored again with the disjoint seed set :data:`MC_SEEDS_SECOND`.
+
+    Cached like the tables (``tables-<source hash>/<group>@second-seeds.json``, :mod:`tuken.memo`),
+    so the test that compares the two seed sets computes it once per package version.
+
+    Returns
+    -------
+    dict
+        ``{group: ComparisonTable}``, the same groups and rows as :data:`MC_GROUPS` with the first set.
+    """
+    from .. import memo
+    out = {}
+    for name, f in MC_GROUPS.items():
+        path = memo.cache_dir() / f"tables-{memo.source_hash()}" / f"{name}@second-seeds.json"
+        out[name] = memo.cached(path, lambda f=f: f(MC_SEEDS_SECOND), ComparisonTable.to_json,
+                                ComparisonTable.from_json)
+    return out

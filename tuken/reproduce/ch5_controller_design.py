@@ -27,6 +27,7 @@ misprint; F6 the safe plant is ENGINE's hard-coded one; F9 Eqs 6.18-6.20 impossi
 """
 from __future__ import annotations
 
+from dataclasses import replace
 from functools import cache, lru_cache
 
 import numpy as np
@@ -320,6 +321,34 @@ def _poly_rows(eq, poly_name, comp, band_key=None, reasons=None, skip_leading_on
 
 
 # ----------------------------------------------------------------------------- tables
+@cache
+def safe_controller_band(n_samples: int = 400, seed: int = 0) -> dict:
+    """Ranges of R, S, T of Eqs 5.23-5.25 when ENGINE's four plant constants (b = 0.0879, 0.0684;
+    a = -1.3509, 0.4711, printed to four decimals) move inside their printed rounding (uniform,
+    half a unit of the last digit, ``n_samples`` seeded draws, the nominal plant included).
+
+    Returns
+    -------
+    dict
+        ``{"R": (min, max), "S": ..., "T": ...}``, element-wise coefficient ranges (descending powers).
+    """
+    from ..design import pole_placement
+    from ..design.safe import ENGINE_H, ENGINE_TAU, safe_plant
+    b0, a0 = safe_plant("engine")
+    rng = np.random.default_rng(seed)
+    rec = {"R": [], "S": [], "T": []}
+    for k in range(n_samples + 1):
+        b, a = np.array(b0, float), np.array(a0, float)
+        if k:
+            b = b + rng.uniform(-5e-5, 5e-5, b.size)
+            a[1:] = a[1:] + rng.uniform(-5e-5, 5e-5, a.size - 1)
+        d = pole_placement(list(b), list(a), ENGINE_H, ENGINE_TAU, integrator=True, cancel_zeros=False,
+                           observer="pole")
+        for name in rec:
+            rec[name].append(np.asarray(getattr(d, name), float))
+    return {k: (np.min(v, axis=0), np.max(v, axis=0)) for k, v in rec.items()}
+
+
 def safe_controller_table() -> ComparisonTable:
     """Eqs 5.23-5.25: ENGINE's safe controller (control2i, tau = 0.25 s, a_o = a)."""
     c = computed()
@@ -328,9 +357,18 @@ def safe_controller_table() -> ComparisonTable:
            "consistent": "computed value sits on the rounding boundary (within 5 half-units): "
                      "-1.7435 = -2 a T(z^2), a = exp(-0.8); the listing hard-codes -1.744",
            "not reproduced": "more than 5 half-units from the printed digit"}
+    band = safe_controller_band()
     rows = []
     for eq, p in (("5.23", "R"), ("5.24", "S"), ("5.25", "T")):
-        rows += _poly_rows(eq, p, c[eq], reasons=why)
+        _, printed = _printed_coeffs(eq)
+        for r in _poly_rows(eq, p, c[eq], reasons=why):
+            i = next(k for k in range(len(printed)) if r.item.endswith(f"of {_power_label(len(printed) - 1 - k)}"))
+            lo, hi = float(band[p][0][i]), float(band[p][1][i])
+            if r.status == "not reproduced" and lo - r.abs_tolerance <= float(r.printed) <= hi + r.abs_tolerance:
+                r = replace(r, fixed_status="consistent",
+                            reason=f"{float(r.computed):.5f} is just outside half a printed unit; ENGINE's plant "
+                                   f"constants inside their printed rounding reach it")
+            rows.append(replace(r, reason=f"{r.reason} [rounding band {lo:.5g} .. {hi:.5g}]"))
     return ComparisonTable("Eqs 5.23-5.25: the safe controller", tuple(rows),
                            note="Designed from PROGRAM ENGINE's discrete plant constants, which are "
                                 "1.6 % above the ZOH of Eq 4.35 (finding F6).")

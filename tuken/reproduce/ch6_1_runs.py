@@ -14,18 +14,23 @@ import numpy as np
 
 from . import ch3_system_modelling as ch3
 
-__all__ = ["SEED", "SCORED_CONFIG", "BAND_CENTRES_RPM", "book_cache_name", "BandTest", "Convergence", "idle_test",
+__all__ = ["SEED", "SCORED_CONFIG", "SCORED_CELL", "MIN_COMPLETED", "campaign_row_rule", "too_few_runs", "BAND_CENTRES_RPM", "book_cache_name", "BandTest", "Convergence", "idle_test",
            "gain_scheduling_bands", "convergence", "campaign_stats", "campaign_items"]
 
 #: seed of "a particular run" (Tables 6.1-6.4, 6.8-6.11, the figures)
 SEED = 0
 
-#: The scored tables of this module and of :mod:`tuken.reproduce.ch6_2_adaptive_comparison` read the
-#: physical cell's campaigns under the ``"robust"`` configuration (tau 0.25 s, observer
-#: search, model 2: the configuration they were scored with before the listing's became the
-#: strategies' default).  The dissertation's own controller (the listing's configuration)
-#: on both cells is in :func:`tuken.reproduce.ch6_2_adaptive_comparison.cells_side_by_side`.
-SCORED_CONFIG = "robust"
+#: Every Chapter 6 row of the scorecard (this module, :mod:`tuken.reproduce.ch6_1_self_tuning`,
+#: :mod:`tuken.reproduce.ch6_2_adaptive_comparison`) is scored on the listing's configuration
+#: (:mod:`tuken.strategies.config`: the dissertation's own controller) on the default, physical
+#: cell, with the identified cell beside it; the ``"robust"`` configuration is shown as an
+#: alternative in :func:`tuken.reproduce.ch6_2_adaptive_comparison.cells_side_by_side`, never scored.
+SCORED_CONFIG = "listing"
+#: the cell every scored row comes from (the other one is shown beside it)
+SCORED_CELL = "physical"
+#: a campaign mean over fewer completed runs than this is never counted as reproduced: the
+#: dissertation averaged all ten tests (Tables 6.5-6.7, 6.12)
+MIN_COMPLETED = 10
 
 
 def book_cache_name(name: str, cell: str = "physical", config: str = SCORED_CONFIG) -> str:
@@ -49,13 +54,100 @@ def book_cache_name(name: str, cell: str = "physical", config: str = SCORED_CONF
     elif cell != "physical":
         raise ValueError(f"cell must be 'physical' or 'identified', got {cell!r}")
     return "_".join(parts)
+
+
+def campaign_row_rule(row, n_completed: int, n_runs: int, other: str = ""):
+    """A campaign row with the number of runs it is taken over in its reason, and never
+    *reproduced* when fewer than :data:`MIN_COMPLETED` runs completed (then at most
+    *consistent*: the mean of the runs that completed is not the dissertation's mean of ten).
+
+    Parameters
+    ----------
+    row : tuken.comparison.Comparison
+        The row as the scorecard's rule scores it.
+    n_completed, n_runs : int
+        Completed runs the statistic is taken over, and runs of the campaign.
+    other : str
+        The same statistic on the other cell, shown beside it (text).
+
+    Returns
+    -------
+    tuken.comparison.Comparison
+    """
+    from dataclasses import replace
+    why = f"{row.reason}; over {n_completed} completed runs of {n_runs}"
+    if other:
+        why += f"; {other}"
+    if n_completed < MIN_COMPLETED and row.status == "reproduced":
+        return replace(row, reason=why + f"; fewer than {MIN_COMPLETED} completed runs: never counted as "
+                                         "reproduced (the dissertation averaged all ten tests)",
+                       fixed_status="consistent")
+    return replace(row, reason=why)
+
+
+def too_few_runs(source: str, item: str, printed, computed, n_completed: int, n_runs: int, unit: str = "",
+                 reason: str = "", other: str = ""):
+    """The row of a campaign statistic that cannot be taken: fewer than two completed runs (a
+    spread needs two; a Welch test needs two).  Scored *not reproduced*, saying why.
+
+    Parameters
+    ----------
+    source, item : str
+        As for :class:`tuken.comparison.Comparison`.
+    printed : float
+        The printed statistic.
+    computed : float or None
+        The statistic of the runs that completed (a mean of one run), or None.
+    n_completed, n_runs : int
+        Completed runs and runs of the campaign.
+    unit, reason, other : str
+        Unit, the row's reason, and the other cell's value (text).
+
+    Returns
+    -------
+    tuken.comparison.Comparison
+    """
+    from ..comparison import Comparison
+    why = f"{reason}; over {n_completed} completed runs of {n_runs}: too few for the campaign rule"
+    if other:
+        why += f"; {other}"
+    c = None if computed is None or not math.isfinite(computed) else float(computed)
+    return Comparison(source, item, float(printed), c, 0.0, unit=unit, reason=why, fixed_status="not reproduced")
+
+
 #: band centres of :data:`tuken.strategies.scheduling.BANDS_RPM`
 BAND_CENTRES_RPM = (1300.0, 1500.0, 1700.0, 1900.0, 2100.0)
 
 # ----------------------------------------------------------------------------- computations
-def idle_test(seed: int = SEED):
-    """The seed's one-shot step tests and their six-model identification (:func:`ch3.one_shot`)."""
-    return ch3.one_shot(int(seed))
+@lru_cache(maxsize=16)
+def idle_test(seed: int = SEED, cell: str = "physical"):
+    """The seed's one-shot step tests at idle and their six-model identification with the scored
+    configuration's estimator (:data:`SCORED_CONFIG`: the listing's ``"pmf-1991"``).
+
+    The records are those of ``run_cycle("one-shot", seed=seed)``: the same cell calls in the same
+    order (:func:`ch3.one_shot` on the physical cell, ``SimulatedTestCell(model=cell)`` otherwise);
+    returns a :class:`ch3.OneShotTest` whose ``ident_throttle``/``ident_speed`` are
+    :func:`tuken.ident.identify_step` with that estimator.
+    """
+    from dataclasses import replace
+
+    from tuken.ident import identify_step
+    from tuken.strategies import get_config
+    method, opts = get_config(SCORED_CONFIG).identification()
+    if cell == "physical":
+        base = ch3.one_shot(int(seed))
+        rt, rs = base.throttle, base.speed
+    else:
+        from tuken.hardware import SimulatedTestCell
+        with SimulatedTestCell(seed=int(seed), model=cell) as tc:
+            tc.startup()
+            rt, rs = tc.step_tests(ch3.THROTTLE_STEP, ch3.SPEED_STEP, speed_rpm=ch3.IDLE_RPM)
+        base = ch3.OneShotTest(int(seed), 1.45, ch3.IDLE_RPM, rt, rs, None, None)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        it = identify_step(rt.y, ch3.THROTTLE_STEP, step_index=rt.step_index, h=rt.h, method=method, **opts)
+        isp = identify_step(rs.y, ch3.SPEED_STEP, step_index=rs.step_index, h=rs.h, method=method, **opts)
+    return replace(base, ident_throttle=it, ident_speed=isp)
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,10 +175,13 @@ def gain_scheduling_bands(seed: int = SEED, cell: str = "physical") -> tuple:
     2100 rpm: ``step_tests``' ``speed_rpm`` is IDENT's base speed, so the throttle test runs at the
     band centre and the speed reference steps from the centre down to ``centre - 100``, as IDENT
     does at idle (test at 1300, step to 1200 rpm).  Returns a tuple of :class:`BandTest`.
-    ``cell``: ``"physical"`` or ``"identified"`` (``SimulatedTestCell(model=cell)``).
+    ``cell``: ``"physical"`` or ``"identified"`` (``SimulatedTestCell(model=cell)``).  The records
+    are identified with the scored configuration's estimator (the listing's ``"pmf-1991"``).
     """
     from tuken.hardware import SimulatedTestCell
     from tuken.ident import identify_step
+    from tuken.strategies import get_config
+    method, opts = get_config(SCORED_CONFIG).identification()
     out = []
     with SimulatedTestCell(seed=int(seed), model=cell) as tc:
         tc.startup()
@@ -94,8 +189,10 @@ def gain_scheduling_bands(seed: int = SEED, cell: str = "physical") -> tuple:
             rt, rs = tc.step_tests(100.0, 100.0, speed_rpm=c - 100.0)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
-                it = identify_step(rt.y, 100.0, step_index=rt.step_index, h=rt.h, models=(2, 3))
-                isp = identify_step(rs.y, 100.0, step_index=rs.step_index, h=rs.h, models=(2, 3))
+                it = identify_step(rt.y, 100.0, step_index=rt.step_index, h=rt.h, models=(2, 3), method=method,
+                                   **opts)
+                isp = identify_step(rs.y, 100.0, step_index=rs.step_index, h=rs.h, models=(2, 3), method=method,
+                                    **opts)
             out.append(BandTest(c, rt, rs, it, isp))
     return tuple(out)
 
@@ -104,9 +201,10 @@ def gain_scheduling_bands(seed: int = SEED, cell: str = "physical") -> tuple:
 class Convergence:
     """Recursive estimate of one model over a step record (Fig 6.5).
 
-    ``t_s``: time after the step (s) of each update; ``theta``: (N, p) estimates after
-    each update; ``names``: parameter names; ``final``: the last estimate; ``batch``:
-    the batch least-squares solution of the same regression (the identified model);
+    ``t_s``: time after the step (s) of each sample; ``theta``: (N, p) estimates after
+    each sample; ``names``: parameter names; ``final``: the last estimate; ``batch``:
+    the identified model's parameters (``identify_step``'s candidate; equal to ``final``
+    with forgetting 1);
     ``tolerance``: relative band that defines convergence; ``converged_s``: first time
     after which every parameter stays within ``tolerance`` of ``final``; ``seed``,
     ``kind``, ``model``, ``delay_s``.
@@ -133,50 +231,59 @@ class Convergence:
 @lru_cache(maxsize=8)
 def convergence(seed: int = SEED, kind: str = "throttle", model: int = 2, tolerance: float = 0.05,
                 lam: float = 1.0) -> Convergence:
-    """U-D RLS (``tuken.ident.UDRLS``, P(0) = 1e10 I, forgetting ``lam``) on the PMF
-    regression (Appendix A, FOH output moments, exact step-input moments, Poisson pole 1)
-    of ``model`` at the delay ``identify_step`` found, over the seed's ``kind`` record.
+    """The listing's recursive estimate of ``model`` over the seed's ``kind`` record, sample by sample.
 
-    The regression is the one ``identify_step(method="pmf")`` solves in batch, so the
-    recursive estimate ends at the identified model (``batch``); the trajectory shows how
-    fast it gets there (Section 6.1: "converged in less than 250 samples", "at three
-    seconds").  Raises ValueError for an unknown ``kind`` or ``model``.
+    ``tmodelN`` of the listing at the delay its search selected (:func:`idle_test`, estimator
+    ``"pmf-1991"``): output ``y - y(1)`` zeroed up to the delayed step, ZOH Poisson filters
+    (lam = 1), U-D RLS (``rud``, P(0) = 1e10 I, 1e3 I for model 5) over samples n+2 .. 470 with
+    forgetting ``lam`` (1, as Fig 6.5's caption says).  With ``lam = 1`` the estimate ends at the
+    identified model (``batch`` holds it); the trajectory shows how fast it gets there (Section 6.1:
+    "converged in less than 250 samples", "at three seconds").  Raises ValueError for an unknown
+    ``kind`` or ``model``.
     """
-    from tuken.ident import UDRLS, batch_least_squares, pmf_moments, siso_regression, step_moments
-    from tuken.ident.models import MODEL_STRUCTURES
+    from tuken.ident.models import MODEL_STRUCTURES, siso_regression
+    from tuken.ident.rls import ud_update
+    from tuken.ident.search import _ListingFilters
     if kind not in ("throttle", "speed"):
         raise ValueError(f"kind must be 'throttle' or 'speed', got {kind!r}")
     if model not in MODEL_STRUCTURES:
         raise ValueError(f"model must be one of 1..6, got {model!r}")
     if not 0 < tolerance < 1:
         raise ValueError("tolerance must be a fraction between 0 and 1")
+    if not 0 < lam <= 1:
+        raise ValueError("lam must be a forgetting factor in (0, 1]")
     test = idle_test(seed)
     rec = test.throttle if kind == "throttle" else test.speed
     res = test.ident_throttle if kind == "throttle" else test.ident_speed
     cand = res.candidate(model)
     y = np.asarray(rec.y, float)
     h, k0 = float(rec.h), int(rec.step_index)
-    t = h * np.arange(y.size)
-    t_step = (k0 - 1) * h
-    yb = y - float(np.mean(y[:k0]))
+    N, s0, last = y.size, k0 - 1, y.size - 30
+    k = int(round(cand.delay_s / h))
     n, m = MODEL_STRUCTURES[model]
-    ymom = pmf_moments(yb, h, 1.0, order=3, hold="foh")
-    umom = step_moments(res.amplitude, t_step + cand.delay_s, t, 1.0, order=n)
-    target, Phi = siso_regression(model, ymom[: n + 1], umom, 1.0)
-    win = np.flatnonzero(t >= t_step - 1e-12)
-    est = UDRLS(n + m + 1, p0=1e10, lam=lam)
-    traj = np.empty((win.size, n + m + 1))
+    idx = np.arange(N)
+    b = np.where(idx > s0 + k, y - y[0], 0.0)
+    filt = _ListingFilters(h, 3)
+    target, Phi = siso_regression((n, m), filt.moments(b)[: n + 1],
+                                  filt.step_moments(s0 + k, res.amplitude, N)[: n + 1], 1.0)
+    npar = n + m + 1
+    D = [1e3 if model == 5 else 1e10] * npar
+    U = [[1.0 if i == j else 0.0 for j in range(npar)] for i in range(npar)]
+    th = [0.0] * npar
+    win = np.arange(s0, last)                      # from the step on: the samples Fig 6.5 shows
+    traj = np.empty((win.size, npar))
     for i, j in enumerate(win):
-        est.update(Phi[j], target[j])
-        traj[i] = est.theta
+        row, yj = Phi[j].tolist(), float(target[j])
+        if j >= n + 1 and (yj != 0.0 or any(row)):
+            ud_update(U, D, th, row, yj - sum(t * q for t, q in zip(th, row)), lam)
+        traj[i] = th
     final = traj[-1].copy()
-    batch = batch_least_squares(Phi[win], target[win])
-    ts = t[win] - t_step
+    ts = h * (win - s0)
     off = np.any(np.abs(traj - final) > tolerance * np.abs(final), axis=1)
     last_off = int(np.flatnonzero(off)[-1]) if off.any() else -1
     conv = float(ts[last_off + 1]) if last_off + 1 < ts.size else math.nan
     names = tuple(f"a_{i}" for i in range(1, n + 1)) + tuple(f"b_{j}" for j in range(1, m + 2))
-    return Convergence(ts, traj, names, final, np.asarray(batch, float), float(tolerance), conv, int(seed),
+    return Convergence(ts, traj, names, final, np.asarray(cand.theta, float), float(tolerance), conv, int(seed),
                        kind, int(model), float(cand.delay_s))
 
 

@@ -4,28 +4,31 @@ Every *computed* number comes from ``tuken`` code run on the shipped calibrated 
 (:class:`tuken.hardware.SimulatedTestCell`); every *printed* number from
 :mod:`tuken.reference`.  What is computed from what:
 
+Every row is scored on the listing's configuration (:data:`SCORED_CONFIG`: the estimator
+``"pmf-1991"``, tau 0.30 s, the listing's observer rule, all six models) on the default,
+physical cell; the identified cell's value is given beside it in the row's reason.
+
 * Tables 6.1-6.4 ("a particular run"): the one-shot step tests of **seed 0**
-  (:func:`tuken.reproduce.ch3_system_modelling.one_shot`, which are exactly the records the one-shot
-  strategy of ``run_cycle(seed=0)`` designs from), identified with all six structures
-  by :func:`tuken.ident.identify_step` (``"pmf"``).  The cell is calibrated to the
-  *second-order* idle models only (``book/findings/findings_plant.md``); the first- and
-  third-order rows are what a fit of those structures to the cell's records gives, and
-  are not expected to match.
+  (:func:`idle_test`: exactly the records the one-shot strategy of ``run_cycle(seed=0)``
+  designs from), identified with all six structures by :func:`tuken.ident.identify_step`
+  with the listing's estimator.  The first- and third-order rows are what a fit of those
+  structures to the cell's records gives.
 * Tables 6.5-6.7: the cached ten-seed campaigns ``tuken/data/results/
   campaign_{one-shot,one-shot-cancel,gain-scheduling}.json`` (seeds 0-9;
   :func:`tuken.run.load_campaign_results`), mean and sample standard deviation of
   each regression item over the runs that completed (a run stopped by the cell has
-  no regression items).  Valid-test counts against Section 6.1/6.2's text.
+  no regression items).  Each row says over how many runs it is taken; one over fewer than
+  ten completed runs is never *reproduced* (:func:`campaign_row_rule`): the dissertation
+  averaged all ten tests.  Valid-test counts against Section 6.1/6.2's text.
 * Tables 6.8-6.11 ("one particular test"): the five band identifications of one
   gain-scheduling preparation, **seed 0** -- :func:`gain_scheduling_bands` repeats the
   cell calls of ``GainScheduling.prepare`` (same cell seed, same order) and identifies
   the same records with models 2 and 3; model 2 is the strategy's design model (the
   test checks that it is identical), model 3 has the structure the tables print
   (``b_1 s + b_2``).
-* Fig 6.5 / Section 6.1's convergence claims: :func:`convergence`, the U-D recursive
-  least-squares estimate (``tuken.ident.UDRLS``, forgetting 1, as the caption says) on
-  the PMF regression of model 2 at the identified delay, sample by sample over the
-  seed-0 throttle record.
+* Fig 6.5 / Section 6.1's convergence claims: :func:`convergence`, the listing's U-D
+  recursive least-squares estimate (forgetting 1, as the caption says) of model 2 at its
+  identified delay, sample by sample over the seed-0 throttle record.
 
 The Section 6.1 calibration comparisons at idle (median of ten seeds against Tables
 6.1/6.3 case 2, the speed-band *trends*, the delay range) are scored in
@@ -76,23 +79,27 @@ from .. import reference
 from ..comparison import RULES, Comparison, ComparisonTable, campaign_mean, campaign_sd, capped
 from .ch6_1_runs import (  # noqa: F401  (the runs behind the tables, re-exported)
     BAND_CENTRES_RPM,
+    MIN_COMPLETED,
+    SCORED_CELL,
     SCORED_CONFIG,
     SEED,
     BandTest,
     Convergence,
     book_cache_name,
     campaign_items,
+    campaign_row_rule,
     campaign_stats,
     convergence,
     gain_scheduling_bands,
     idle_test,
+    too_few_runs,
 )
 
 __all__ = ["TABLES", "SEED", "CAMPAIGNS", "BandTest", "Convergence", "idle_test", "gain_scheduling_bands",
            "convergence", "campaign_stats", "campaign_items", "table_6_1", "table_6_3", "table_6_2", "table_6_4",
            "selected_models", "one_shot_designs", "table_6_5", "table_6_6", "table_6_7", "valid_counts", "table_6_8", "table_6_9",
            "table_6_10", "table_6_11", "fig_6_5_claims", "band_recovery", "book_cache_name",
-           "SCORED_CONFIG"]
+           "SCORED_CONFIG", "SCORED_CELL", "MIN_COMPLETED", "campaign_row_rule", "too_few_runs"]
 
 #: printed table -> cached campaign
 CAMPAIGNS = {"6.5": "one-shot", "6.6": "one-shot-cancel", "6.7": "gain-scheduling"}
@@ -156,7 +163,8 @@ def _model_table(tab: str, btab: str, delay_key: str, attr: str, name: str) -> C
     return ComparisonTable(f"Table {tab}: {name} models 1-6, printed vs the simulated cell (seed {SEED})",
                            tuple(rows),
                            note=f"simulated test cell, seed {SEED}, one-shot step tests (the records one-shot "
-                                f"run seed {SEED} designs from), identify_step 'pmf'; tolerance: the "
+                                f"run seed {SEED} designs from), identify_step '{_estimator()}' (the "
+                                f"{SCORED_CONFIG} configuration); tolerance: the "
                                 f"dissertation's own test-to-test scatter (Table {btab}), 10 % where Table "
                                 f"{btab} has no test of that structure; consistent within twice (cell rule)")
 
@@ -240,8 +248,8 @@ def selected_models() -> ComparisonTable:
         # row is categorical (exact match or not reproduced), not a number scored with a reach
         rows.append(Comparison(f"Table {tab}", f"{name}: model selected by the smallest SSE (footnote c)", 5,
                                float(sel), 0.0, categorical=True,
-                               reason="parest's smallest-SSE rule over models 1-6 on the cell's seed-0 record; "
-                                      "the strategies use model 2 (finding S11)"))
+                               reason=f"parest's smallest-SSE rule over models 1-6 on the cell's seed-0 record "
+                                      f"({_estimator()}); the listing's one-shot strategy designs from this model"))
         c1, c2 = res.candidate(1), res.candidate(2)
         p = reference.load(tab).as_dicts()
         rows.append(Comparison(f"Table {tab}", f"{name}: SSE of model 1 / SSE of model 2 (first order 'not "
@@ -257,22 +265,55 @@ _QNAMES = {"speed": "speed", "torque": "torque", "bhp": "power"}
 _SNAMES = {"SE": "se", "m": "m", "r2": "r2", "b": "b"}
 
 
+def _estimator() -> str:
+    from tuken.strategies import get_config
+    return get_config(SCORED_CONFIG).estimator
+
+
+def _other_cell(strategy: str):
+    """The identified cell's campaign statistics, or None when it is not cached."""
+    try:
+        return campaign_stats(strategy, "identified", SCORED_CONFIG)
+    except FileNotFoundError:
+        return None
+
+
+def _fmt(v) -> str:
+    return "-" if v is None or not math.isfinite(v) else f"{v:.4g}"
+
+
 def _campaign_table(tab: str) -> ComparisonTable:
     strategy = CAMPAIGNS[tab]
     st = campaign_stats(strategy)
+    other = _other_cell(strategy)
     rows = []
     for pr in reference.load(tab).as_dicts():
         key = (_QNAMES[pr["variable"]], _SNAMES[pr["statistic"]])
         unit = pr["unit"] or ""
         n = len(st["items"][key])
         label = f"{pr['variable']} {pr['statistic']}"
-        rows.append(campaign_mean(f"Table {tab}", f"{label}: mean", pr["mean"], pr["sd"], st["mean"][key],
-                                  st["sd"][key], n, unit=unit,
-                                  reason=f"{strategy}, simulated test cell, seeds 0-9 ({n} completed runs)"))
-        rows.append(campaign_sd(f"Table {tab}", f"{label}: standard deviation", pr["sd"], st["sd"][key], n,
-                                unit=unit, reason=f"sample sd over the {n} completed runs"))
-    return ComparisonTable(f"Table {tab}: {strategy} campaign, printed vs simulated (seeds 0-9)", tuple(rows),
-                           note="cached campaign tuken/data/results/campaign_" + strategy + ".json; "
+        beside_m = beside_s = ""
+        if other is not None:
+            n_o = len(other["items"][key])
+            beside_m = f"identified cell: {_fmt(other['mean'][key])} over {n_o} completed runs"
+            beside_s = f"identified cell: {_fmt(other['sd'][key])} over {n_o} completed runs"
+        if n < 2:
+            rows.append(too_few_runs(f"Table {tab}", f"{label}: mean", pr["mean"], st["mean"][key], n, st["n"], unit,
+                                     f"{strategy}, {SCORED_CONFIG} configuration, physical cell", beside_m))
+            rows.append(too_few_runs(f"Table {tab}", f"{label}: standard deviation", pr["sd"], None, n, st["n"], unit,
+                                     "sample sd", beside_s))
+            continue
+        rows.append(campaign_row_rule(
+            campaign_mean(f"Table {tab}", f"{label}: mean", pr["mean"], pr["sd"], st["mean"][key], st["sd"][key], n,
+                          unit=unit, reason=f"{strategy}, {SCORED_CONFIG} configuration, physical cell, seeds 0-9"),
+            n, st["n"], beside_m))
+        rows.append(campaign_row_rule(
+            campaign_sd(f"Table {tab}", f"{label}: standard deviation", pr["sd"], st["sd"][key], n, unit=unit,
+                        reason="sample sd"), n, st["n"], beside_s))
+    return ComparisonTable(f"Table {tab}: {strategy} campaign ({SCORED_CONFIG} configuration), printed vs the "
+                           "physical cell (seeds 0-9)", tuple(rows),
+                           note=f"cached campaign tuken/data/results/{book_cache_name(strategy)}.json; a mean over "
+                                f"fewer than {MIN_COMPLETED} completed runs is at most consistent; "
                                 + RULES["campaign"])
 
 
@@ -308,10 +349,15 @@ def valid_counts() -> ComparisonTable:
         why = "; ".join(f"seed {s}: {r[0]}" for s, r in list(bad.items())[:3])
         if len(bad) > 3:
             why += f"; ... ({len(bad)} invalid, {st['n'] - st['n_completed']} stopped early)"
+        why = (f"{st['n_valid']}/{st['n']} valid on the physical cell ({SCORED_CONFIG} configuration); "
+               + (why or "every seed valid"))
+        other = _other_cell(strategy)
+        if other is not None:
+            why += f"; identified cell: {other['n_valid']}/{other['n']} valid"
         rows.append(Comparison(where, f"{strategy}: valid tests of 10 (Table 5.1)", reference.claim(claim),
-                               float(st["n_valid"]), 0.5, unit="tests",
-                               reason=why or "every seed valid"))
-    return ComparisonTable("Sections 6.1-6.2: valid tests out of ten", tuple(rows),
+                               float(st["n_valid"]), 0.5, unit="tests", reason=why))
+    return ComparisonTable(f"Sections 6.1-6.2: valid tests out of ten ({SCORED_CONFIG} configuration, physical cell)",
+                           tuple(rows),
                            note="cached campaigns, seeds 0-9; tolerance half a test, consistent within one test")
 
 
@@ -325,32 +371,34 @@ def one_shot_designs() -> ComparisonTable:
     """
     from tuken.run import load_campaign_results
     d = load_campaign_results(book_cache_name("one-shot"))
-    des = [r["strategy_info"]["design"] for r in d["runs"]]
-    zeros = np.array([np.roots(x["b_z"])[0].real if len(x["b_z"]) == 2 else np.nan for x in des])
+    des = [r["strategy_info"]["design"] for r in d["runs"] if "design" in r["strategy_info"]]
+    # every zero of each design's B(z); the largest modulus decides "inside the unit circle"
+    zsets = [np.roots(x["b_z"]) if len(x["b_z"]) > 1 else np.array([]) for x in des]
+    zeros = np.array([z[np.argmax(np.abs(z))].real if z.size else np.nan for z in zsets])
     a_o = np.array([x["a_o"] for x in des])
     n_cancel = sum(x["feedforward"]["kind"] == "cancellation" for x in des)
-    n_inside = int(np.sum(np.abs(zeros) < 1))
+    n_inside = int(sum(bool(z.size) and bool(np.all(np.abs(z) < 1)) for z in zsets))
     zr = ", ".join(f"{z:.2f}" for z in zeros)
+    nd = len(des)
     rows = [
         Comparison("Section 6.1", "tests with every zero of B(z) inside the unit circle (of 10)", 10.0,
                    float(n_inside), 0.5, unit="tests", reason=f"zeros of B(z): {zr}"),
         Comparison("Section 6.1", "tests with the perfect-cancellation feedforward (of 10)", 10.0, float(n_cancel),
                    0.5, unit="tests", reason="feedforward kind of each stored design"),
         Comparison("Section 6.1", "smallest |zero of B(z)| (text: zeros between 0.3 and 0.8)",
-                   reference.claim("feedforward_zero_min"), float(np.min(np.abs(zeros))), 0.05,
-                   reason="the cell's zeros sit at -0.73..-0.82, near Eq 6.1's -0.79: the one zero of a sampled "
-                          "second-order model without a zero in B(s); the 1991 tests' model-3 fits (Table B.1, "
-                          "b1 s + b2) have zeros of magnitude 0.28-0.44, which the cell's model 2 cannot give"),
+                   reference.claim("feedforward_zero_min"), float(np.nanmin(np.abs(zeros))), 0.05,
+                   reason=f"largest-modulus zero of B(z) of each of the {nd} designs: {zr}"),
         Comparison("Section 6.1", "largest |zero of B(z)|", reference.claim("feedforward_zero_max"),
-                   float(np.max(np.abs(zeros))), 0.05, reason="as above"),
+                   float(np.nanmax(np.abs(zeros))), 0.05, reason="as above"),
         Comparison("Section 6.1", "smallest observer zero a_o of the ten designs (text: 0.3-0.5)",
                    reference.claim("observer_zero_min"), float(a_o.min()), 0.05,
-                   reason="the modified search starts at a_o = 0 and stops at the first acceptable R; for the "
-                          "cell's second-order models R is already stable there"),
+                   reason="the listing's observer rule: a_o = 0 for first order, the desired pole for second "
+                          "order, the search from 0 for third order"),
         Comparison("Section 6.1", "largest observer zero a_o of the ten designs", reference.claim("observer_zero_max"),
                    float(a_o.max()), 0.05, reason="as above"),
     ]
-    return ComparisonTable("Section 6.1: the ten one-shot designs (cached campaign, seeds 0-9)", tuple(rows),
+    return ComparisonTable(f"Section 6.1: the one-shot designs ({SCORED_CONFIG} configuration, physical cell, "
+                           f"{nd} of 10 seeds designed)", tuple(rows),
                            note="counts: tolerance half a test, consistent within one; zero and observer ranges: "
                                 "tolerance 0.05, consistent within 0.10")
 

@@ -2,8 +2,12 @@
 of Section 6.4/6.5, the 6.5 rad/s prefilter experiment and the per-test tables B.1-B.6.
 
 Everything simulated comes from the cached 10-seed campaigns of the shipped results cache
-(``tuken.run.load_campaign_results``: seeds 0-9 of the default :class:`~tuken.hardware.SimulatedTestCell`);
-nothing here runs a cycle.  Printed values come from :mod:`tuken.reference`.
+(``tuken.run.load_campaign_results``: seeds 0-9 of the default :class:`~tuken.hardware.SimulatedTestCell`,
+the physical cell), run with the listing's configuration
+(:data:`tuken.reproduce.ch6_1_runs.SCORED_CONFIG`; the adaptive regulator has ENGINE's one
+configuration; the fixed controller is ENGINE's safe controller with the listing's constants,
+the stand-in for Tuken et al. [1]); the identified cell's value is given beside each row in its
+reason.  Nothing here runs a cycle.  Printed values come from :mod:`tuken.reference`.
 
 Scoring rules (one rule for every mean in this module):
 
@@ -27,20 +31,13 @@ Related evidence lives elsewhere and is referenced, not repeated: the printed t-
 against the printed tables (``tuken.reproduce.errata.evidence_t_tests``), Eqs 6.23-6.24 against
 the cell identified with the 6.5 rad/s prefilter (``tuken.reproduce.ch3_system_modelling.calibration_prefilter_65``).
 
-Findings (also in ``book/findings/findings_ch6_adaptive.md``):
+A campaign statistic says over how many completed runs it is taken; one over fewer than ten
+completed runs is never *reproduced* (:func:`tuken.reproduce.ch6_1_runs.campaign_row_rule`).
 
-* A1. On the simulated cell the adaptive regulator's estimate leaves the [2, 7] range or the
-  damping window on most updates (over 90 % of the estimator updates reset to Eq 4.35, 97 % with
-  the serial-line losses, see :func:`adaptive_resets`), so the "adaptive" regulator mostly runs the Eq 4.35 design.  It is
-  valid in 9 of 10 seeds (printed 6 of 10) because Eq 4.35 is the model the cell was calibrated to.
-  The serial-line losses of Section 5.6 (Table 6.12's conditions) pause the estimator more often
-  but leave the count at 9 of 10 (A6).
-* A2. The simulator's test-to-test scatter is 5-20 times smaller than the 1991 scatter, so
-  Eqs 6.21-6.22 on simulated campaigns call almost every difference significant.
-* A3. Section 6.6: with the 6.5 rad/s prefilter neither the fixed controller nor the one-shot
-  self-tuner goes unstable on the cell; both are invalid on torque r² and power SE (the wider
-  filter passes the cell's torque noise).  The printed "fixed unstable, self-tuner valid" does
-  not hold on the simulator, which does not reproduce Eqs 6.23-6.24 either.
+What the rows show is computed, and stated in each row's reason: how often the adaptive
+regulator's estimate is reset to Eq 4.35 (:func:`adaptive_resets`), the simulator's test-to-test
+scatter against the 1991 scatter (the spread rows), and what the 6.5 rad/s prefilter does to the
+fixed controller and the one-shot self-tuner (:func:`section_6_6`).
 """
 from __future__ import annotations
 
@@ -52,6 +49,7 @@ import numpy as np
 from .. import reference
 from ..comparison import RULES, Comparison, ComparisonTable, campaign_mean, campaign_sd
 from ..epa import pooled_t_test_samples
+from .ch6_1_runs import SCORED_CONFIG, campaign_row_rule, too_few_runs
 from .ch6_2_cells import (  # noqa: F401  (the campaigns' names, and Chapter 6 on both cells, re-exported)
     _Q,
     _S,
@@ -60,40 +58,45 @@ from .ch6_2_cells import (  # noqa: F401  (the campaigns' names, and Chapter 6 o
     CAMPAIGNS,
     CELLS,
     MEAN_SDS,
+    SUMMARY_CAMPAIGNS,
     SideBySide,
     SideBySideRow,
     _cache,
     adaptive_report,
     adaptive_share,
+    campaign_verdicts,
     cells_side_by_side,
+    result_summary,
 )
 
 __all__ = ["TABLES", "SCORECARD", "CAMPAIGNS", "ADAPTIVE", "ADAPTIVE_NO_LOSS", "campaign_values", "campaign_valid", "adaptive_resets",
            "table_6_12", "table_6_13", "ttests", "ttest_rows", "section_6_6", "table_b_1_b_2",
            "table_b_3_b_6", "PerTestTable", "per_test_models", "per_test_items", "simulated_models",
-           "cells_side_by_side", "SideBySide", "SideBySideRow", "adaptive_share", "adaptive_report", "CELLS"]
+           "cells_side_by_side", "SideBySide", "SideBySideRow", "adaptive_share", "adaptive_report", "CELLS",
+           "SUMMARY_CAMPAIGNS", "campaign_verdicts", "result_summary"]
 
 _UNIT = {("speed", "SE"): "rpm", ("torque", "SE"): "ft-lb", ("bhp", "SE"): "BHP",
          ("speed", "b"): "rpm", ("torque", "b"): "ft-lb", ("bhp", "b"): "BHP"}
 ALPHA = 0.10
 
 
-def campaign_values(name: str, quantity: str, statistic: str) -> np.ndarray:
+def campaign_values(name: str, quantity: str, statistic: str, cell: str = "physical") -> np.ndarray:
     """Per-seed values of one regression item of a cached campaign (NaN for a run that stopped).
 
-    ``quantity`` in speed/torque/power (``bhp`` accepted), ``statistic`` in se/m/r2/b (``SE`` accepted)."""
+    ``quantity`` in speed/torque/power (``bhp`` accepted), ``statistic`` in se/m/r2/b (``SE`` accepted);
+    ``cell``: the physical (scored) or the identified cell."""
     q = _Q.get(quantity, quantity)
     s = _S.get(statistic, statistic)
     key = f"{q}_{s}"
-    runs = _cache(name)["runs"]
+    runs = _cache(name, cell)["runs"]
     if key not in runs[0]["regression"]:
         raise ValueError(f"unknown regression item {quantity!r}/{statistic!r}")
     return np.array([np.nan if r["regression"][key] is None else r["regression"][key] for r in runs], float)
 
 
-def campaign_valid(name: str) -> tuple[int, int, int]:
-    """(valid, completed, n) of a cached campaign."""
-    runs = _cache(name)["runs"]
+def campaign_valid(name: str, cell: str = "physical") -> tuple[int, int, int]:
+    """(valid, completed, n) of a cached campaign on ``cell``."""
+    runs = _cache(name, cell)["runs"]
     return (sum(bool(r["valid"]) for r in runs), sum(bool(r["completed"]) for r in runs), len(runs))
 
 
@@ -112,18 +115,47 @@ def _fin(v):
     return v[np.isfinite(v)]
 
 
-def _mean_row(source, label, printed_mean, printed_sd, values, unit, reason, n_printed: int = 10):
-    """A printed mean (and its sd) against a campaign: the ``campaign`` rule of the scorecard."""
-    v = _fin(values)
-    return campaign_mean(source, label, float(printed_mean), float(printed_sd),
-                         float(v.mean()) if v.size else None, float(v.std(ddof=1)) if v.size > 1 else math.nan,
-                         int(v.size), n_printed=n_printed, unit=unit, reason=reason)
+def _beside(values_other, what: str = "mean") -> str:
+    if values_other is None:
+        return ""
+    v = _fin(values_other)
+    n = np.asarray(values_other).size
+    if what == "mean":
+        val = f"{v.mean():.4g}" if v.size else "-"
+    else:
+        val = f"{v.std(ddof=1):.4g}" if v.size > 1 else "-"
+    return f"identified cell: {val} over {v.size} completed runs of {n}"
 
 
-def _spread_row(source, label, printed_sd, values, unit, reason, n_printed: int = 10):
+def _mean_row(source, label, printed_mean, printed_sd, values, unit, reason, n_printed: int = 10, other=None):
+    """A printed mean (and its sd) against a campaign: the ``campaign`` rule of the scorecard, with
+    the runs it is taken over and the other cell's value beside it (:func:`campaign_row_rule`)."""
     v = _fin(values)
-    return campaign_sd(source, label, float(printed_sd), float(v.std(ddof=1)) if v.size > 1 else None, int(v.size),
-                       n_printed=n_printed, unit=unit, reason=reason)
+    if v.size < 2:
+        return too_few_runs(source, label, printed_mean, float(v.mean()) if v.size else None, int(v.size),
+                            int(np.asarray(values).size), unit, reason, _beside(other))
+    row = campaign_mean(source, label, float(printed_mean), float(printed_sd),
+                        float(v.mean()) if v.size else None, float(v.std(ddof=1)) if v.size > 1 else math.nan,
+                        int(v.size), n_printed=n_printed, unit=unit, reason=reason)
+    return campaign_row_rule(row, int(v.size), int(np.asarray(values).size), _beside(other))
+
+
+def _spread_row(source, label, printed_sd, values, unit, reason, n_printed: int = 10, other=None):
+    v = _fin(values)
+    if v.size < 2:
+        return too_few_runs(source, label, printed_sd, None, int(v.size), int(np.asarray(values).size), unit,
+                            reason, _beside(other, "sd"))
+    row = campaign_sd(source, label, float(printed_sd), float(v.std(ddof=1)) if v.size > 1 else None, int(v.size),
+                      n_printed=n_printed, unit=unit, reason=reason)
+    return campaign_row_rule(row, int(v.size), int(np.asarray(values).size), _beside(other, "sd"))
+
+
+def _other_values(name: str, quantity: str, statistic: str):
+    """The identified cell's per-seed values of one item, or None when it is not cached."""
+    try:
+        return campaign_values(name, quantity, statistic, cell="identified")
+    except FileNotFoundError:
+        return None
 
 
 def _count_row(source, label, printed, computed, reason):
@@ -136,9 +168,11 @@ def _regression_table(table: str, campaign: str, title: str, reason: str, extra=
     for d in reference.load(table).as_dicts():
         v = campaign_values(campaign, d["variable"], d["statistic"])
         rows.append(_mean_row(f"Table {table}", f"{d['variable']} {d['statistic']} mean", d["mean"], d["sd"], v,
-                              _UNIT.get((d["variable"], d["statistic"]), ""), reason, n_printed=n_printed))
+                              _UNIT.get((d["variable"], d["statistic"]), ""), reason, n_printed=n_printed,
+                              other=_other_values(campaign, d["variable"], d["statistic"])))
     return ComparisonTable(title, tuple(rows),
-                           note=f"simulated: cached campaign '{campaign}', seeds 0-9, completed runs; " + RULES["campaign"])
+                           note=f"simulated: cached campaign '{campaign}' on the physical cell, seeds 0-9, completed "
+                                "runs (fewer than ten: at most consistent); " + RULES["campaign"])
 
 
 def table_6_12() -> ComparisonTable:
@@ -146,24 +180,34 @@ def table_6_12() -> ComparisonTable:
     nv, nc, n = campaign_valid(ADAPTIVE)
     nv0, _, n0 = campaign_valid(ADAPTIVE_NO_LOSS)
     r = adaptive_resets()
+    try:
+        iv, _, i_n = campaign_valid(ADAPTIVE, "identified")
+        beside = f"; identified cell: {iv}/{i_n} valid"
+    except FileNotFoundError:
+        beside = ""
     count = _count_row("Section 6.3", "valid tests of 10 (adaptive regulator)", reference.claim("adaptive_valid_tests"),
-                       nv, f"{nv}/{n} valid, {n - nc} stopped at the torque rail; the estimate resets to Eq 4.35 in "
-                           f"{100 * r['reset_fraction']:.0f} % of updates (finding A1); with Section 5.6's "
-                           f"serial-line losses, as in 1991 (without them: {nv0}/{n0} valid)")
-    return _regression_table("6.12", ADAPTIVE, "Table 6.12: adaptive regulator, simulated cell vs printed",
-                             "simulated mean of the completed runs; torque m below 1 by the loop delay and "
-                             "the listing's 1-s pairing (finding S16)", extra=(count,))
+                       nv, f"{nv}/{n} valid on the physical cell, {n - nc} stopped early; the estimate resets to "
+                           f"Eq 4.35 in {100 * r['reset_fraction']:.0f} % of updates; with Section 5.6's "
+                           f"serial-line losses, as in 1991 (without them: {nv0}/{n0} valid)" + beside)
+    return _regression_table("6.12", ADAPTIVE, "Table 6.12: adaptive regulator, physical cell vs printed",
+                             "ENGINE's configuration, mean of the completed runs", extra=(count,))
 
 
 def table_6_13() -> ComparisonTable:
     """Table 6.13 (constant-parameter controller; printed: 24 tests of Tuken et al. [1]) vs the fixed controller."""
     nv, _, n = campaign_valid("fixed")
+    try:
+        iv, _, i_n = campaign_valid("fixed", "identified")
+        beside = f"; identified cell: {iv}/{i_n} valid"
+    except FileNotFoundError:
+        beside = ""
     count = Comparison("Section 6.5", "fraction of valid tests (non-adaptive controller)", 1.0, nv / n, 0.1,
-                       reason="Tuken et al. report 24 tests, all used; the simulated fixed controller "
-                              f"(designed off-line for the nominal cell) is valid in {nv}/{n}")
-    return _regression_table("6.13", "fixed", "Table 6.13: non-adaptive controller, simulated cell vs printed",
-                             "printed: 24 tests of Tuken et al. [1] with their own controller; simulated: "
-                             "tuken's FixedController, 10 seeds", extra=(count,), n_printed=24)
+                       reason="Tuken et al. report 24 tests, all used; the stand-in, PROGRAM ENGINE's safe controller "
+                              f"with the listing's constants, is valid in {nv}/{n} on the physical cell" + beside)
+    return _regression_table("6.13", "fixed", "Table 6.13: non-adaptive controller, physical cell vs printed",
+                             "printed: 24 tests of Tuken et al. [1] with their own (unprinted) controller; "
+                             "simulated: ENGINE's safe controller as the stand-in, 10 seeds", extra=(count,),
+                             n_printed=24)
 
 
 #: the three comparisons of Section 6.4-6.5: (key, campaign a, campaign b, printed section or None)
@@ -186,6 +230,8 @@ class TTestRow:
     significant: bool
     closer: str                 # "a", "b" or "" (which campaign is closer to the ideal, if significant)
     printed_significant: bool | None
+    #: False when a campaign has fewer than two completed runs (no test: the row is not reproduced)
+    computable: bool = True
 
 
 def ttest_rows() -> list[TTestRow]:
@@ -198,6 +244,11 @@ def ttest_rows() -> list[TTestRow]:
         for var in ("speed", "torque", "bhp"):
             for st in ("SE", "m", "r2", "b"):
                 va, vb = _fin(campaign_values(a, var, st)), _fin(campaign_values(b, var, st))
+                if va.size < 2 or vb.size < 2:        # too few completed runs for Eqs 6.21-6.22
+                    out.append(TTestRow(key, var, st, float(va.mean()) if va.size else math.nan,
+                                        float(vb.mean()) if vb.size else math.nan, math.nan, math.nan, math.nan,
+                                        False, "", printed.get((sec, var, st)) if sec else None, False))
+                    continue
                 tt = pooled_t_test_samples(va, vb)
                 sig = bool(tt.significant(ALPHA))
                 ideal = 1.0 if st in ("m", "r2") else 0.0
@@ -222,6 +273,12 @@ def ttests() -> ComparisonTable:
         if r.printed_significant is None:
             continue
         sec = "Section 6.4.1" if r.comparison.startswith("gain-scheduling vs one") else "Section 6.5"
+        if not r.computable:
+            rows.append(Comparison(sec, f"{r.comparison}: {r.variable} {r.statistic} significant at 10 %",
+                                   float(r.printed_significant), None, 0.0, categorical=True,
+                                   reason="a campaign has fewer than two completed runs: no t-test",
+                                   fixed_status="not reproduced"))
+            continue
         rows.append(Comparison(sec, f"{r.comparison}: {r.variable} {r.statistic} significant at 10 %",
                                float(r.printed_significant), float(r.significant), 0.0, categorical=True,
                                reason=f"t = {r.t:.3g} (t_crit {r.t_crit:.3f}) on the simulated campaigns"
@@ -241,19 +298,31 @@ def ttests() -> ComparisonTable:
 
 def section_6_6() -> ComparisonTable:
     """Section 6.6: 6.5 rad/s prefilter, fixed controller (designed for 1.45 rad/s) vs one-shot self-tuner."""
+    def beside(name):
+        try:
+            v, c, n = campaign_valid(name, "identified")
+        except FileNotFoundError:
+            return ""
+        return f"; identified cell: {v}/{n} valid, {n - c} stopped"
+
+    def why(name):
+        runs = _cache(name)["runs"]
+        first = next((r["reasons"][0] for r in runs if r["reasons"]), "")
+        return f"; first reason: {first}" if first else ""
+
     fv, fc, fn = campaign_valid("fixed_prefilter6.5")
     ov, oc, on = campaign_valid("one-shot_prefilter6.5")
     rows = [
         Comparison("Section 6.6", "fixed controller, 6.5 rad/s prefilter: fraction of runs unstable", 1.0,
-                   (fn - fc) / fn, 0.1, reason=f"{fn - fc}/{fn} runs stopped; the fixed design copes with the "
-                   "cell's changed dynamics (finding A3)"),
+                   (fn - fc) / fn, 0.1, reason=f"{fn - fc}/{fn} runs stopped on the physical cell (ENGINE's safe "
+                   "controller, designed for 1.45 rad/s)" + beside("fixed_prefilter6.5")),
         Comparison("Section 6.6", "fixed controller, 6.5 rad/s prefilter: fraction of valid tests", 0.0, fv / fn, 0.0,
-                   reason="invalid as printed, but for torque r2 and power SE (noise), not instability"),
+                   reason=f"{fv}/{fn} valid" + why("fixed_prefilter6.5")),
         Comparison("Section 6.6", "one-shot self-tuner, 6.5 rad/s prefilter: fraction of valid tests", 1.0, ov / on,
-                   0.1, reason=f"{ov}/{on} valid: torque r2 ~0.85 and power SE ~8.1 BHP fail; the filter passes "
-                   "the cell's torque noise, which no controller removes"),
+                   0.1, reason=f"{ov}/{on} valid on the physical cell ({SCORED_CONFIG} configuration)"
+                   + why("one-shot_prefilter6.5") + beside("one-shot_prefilter6.5")),
     ]
-    return ComparisonTable("Section 6.6: the 6.5 rad/s prefilter on the simulated cell", tuple(rows),
+    return ComparisonTable("Section 6.6: the 6.5 rad/s prefilter on the physical cell", tuple(rows),
                            note="printed: one test each; simulated: 10 seeds each (cached campaigns)")
 
 
@@ -268,12 +337,17 @@ def simulated_models(system: str = "throttle") -> list[dict]:
         raise ValueError("system must be 'throttle' or 'speed'")
     out = []
     for r in _cache("one-shot")["runs"]:
-        m = r["strategy_info"]["design"][f"{system}_model"]
+        des = r["strategy_info"].get("design")
+        if des is None:                      # the preparation failed: no model
+            continue
+        m = des[f"{system}_model"]
         den, num = m["den"], m["num"]
-        a1, a2 = den[1], den[2]
+        second = len(den) == 3
+        a1, a2 = (den[1], den[2]) if second else (math.nan, math.nan)
         out.append({"seed": r["seed"], "model": m["model"], "delay_s": m["delay_s"], "num": list(num),
                     "den": list(den), "a1": a1, "a2": a2, "gain": num[-1] / den[-1],
-                    "damping": a1 / (2 * math.sqrt(a2)), "wn": math.sqrt(a2)})
+                    "damping": a1 / (2 * math.sqrt(a2)) if second and a2 > 0 else math.nan,
+                    "wn": math.sqrt(a2) if second and a2 > 0 else math.nan})
     return out
 
 
@@ -294,14 +368,16 @@ def table_b_1_b_2() -> ComparisonTable:
     rows = []
     for table, system, name in (("B.1", "throttle", "throttle-torque"), ("B.2", "speed", "speed-torque")):
         pr = _printed_models(table)
-        sim = simulated_models(system)
+        # the printed rows are the second-order selections: compare with the cell's second-order ones
+        sim = [r for r in simulated_models(system) if len(r["den"]) == 3]
         for key, label, unit in (("delay_s", "delay", "s"), ("a1", "a1", "1/s"), ("a2", "a2", "1/s²"),
                                  ("gain", "static gain", "ft-lb/step" if system == "throttle" else "ft-lb/rpm"),
                                  ("damping", "damping ratio", ""), ("wn", "natural frequency", "rad/s")):
             p = np.array([r[key] for r in pr])
             rows.append(_mean_row(f"Table {table}", f"{name} {label}: mean over the tests", float(p.mean()),
                                   float(p.std(ddof=1)), [r[key] for r in sim], unit,
-                                  f"printed: the {len(p)} second-order rows; simulated: model 2 of seeds 0-9",
+                                  f"printed: the {len(p)} second-order rows; simulated: the {len(sim)} second-order "
+                                  "models (2 or 3) the one-shot preparations selected",
                                   n_printed=len(p)))
     return ComparisonTable("Tables B.1-B.2: identified models of the ten one-shot tests (means)", tuple(rows),
                            note="printed mean and sd computed from the printed rows; " + RULES["campaign"])
@@ -322,12 +398,14 @@ def table_b_3_b_6() -> ComparisonTable:
             label = camp.split("_", 1)[0]          # the strategy, without the cache variant
             p = np.array(t.column(col), float)
             v = campaign_values(camp, var, st)
+            o = _other_values(camp, var, st)
             unit = _UNIT.get((var, st), "")
             rows.append(_mean_row(f"Table {table}", f"{label} {var} {st}: mean", float(p.mean()),
                                   float(p.std(ddof=1)), v, unit,
-                                  f"mean of the printed column vs the cached campaign '{camp}'", n_printed=len(p)))
+                                  f"mean of the printed column vs the cached campaign '{camp}'", n_printed=len(p),
+                                  other=o))
             rows.append(_spread_row(f"Table {table}", f"{label} {var} {st}: sd over the tests", float(p.std(ddof=1)),
-                                    v, unit, "the simulator's test-to-test scatter (finding A2)", n_printed=len(p)))
+                                    v, unit, "the simulator's test-to-test scatter", n_printed=len(p), other=o))
     return ComparisonTable("Tables B.3-B.6: regression items of the three adaptive strategies (means, spreads)",
                            tuple(rows), note=RULES["campaign"])
 
@@ -375,9 +453,9 @@ def per_test_models(table: str = "B.1") -> PerTestTable:
         pr.append((float(d["case"]), d["T_f"], d["a_1"], d["a_2"], d["a_3"], d["b_1"], d["b_2"], b[-1] / a_last))
     sim = []
     for m in simulated_models("throttle" if table == "B.1" else "speed"):
-        num = m["num"]
-        b1, b2 = (None, num[0]) if len(num) == 1 else (num[0], num[1])
-        sim.append((float(m["model"]), m["delay_s"], m["a1"], m["a2"], None, b1 if b1 is not None else b2,
+        num, den = m["num"], list(m["den"][1:]) + [None] * 3
+        b1, b2 = (None, num[0]) if len(num) == 1 else (num[-2], num[-1])
+        sim.append((float(m["model"]), m["delay_s"], den[0], den[1], den[2], b1 if b1 is not None else b2,
                     None if b1 is None else b2, m["gain"]))
     return PerTestTable(t.title, cols, tuple(pr), tuple(sim))
 

@@ -16,6 +16,7 @@ import numpy as np
 from .. import reference
 
 __all__ = ["CAMPAIGNS", "ADAPTIVE", "ADAPTIVE_NO_LOSS", "CELLS", "MEAN_SDS", "cells_side_by_side", "SideBySide",
+           "SUMMARY_CAMPAIGNS", "campaign_verdicts", "result_summary",
            "SideBySideRow", "adaptive_share", "adaptive_report"]
 
 #: cached campaigns used here (names of ``tuken.run.load_campaign_results``)
@@ -33,13 +34,13 @@ _S = {"SE": "se", "m": "m", "r2": "r2", "b": "b"}
 
 
 @cache
-def _cache(name: str, cell: str = "physical", config: str = "robust") -> dict:
+def _cache(name: str, cell: str = "physical", config: str | None = None) -> dict:
     """A cached campaign by its short name (``"one-shot"``, ``"fixed_prefilter6.5"``): the
-    scored tables read the physical cell under the ``"robust"`` configuration
-    (:data:`tuken.reproduce.ch6_1_self_tuning.SCORED_CONFIG`)."""
+    scored tables read the physical cell under the listing's configuration
+    (:data:`tuken.reproduce.ch6_1_runs.SCORED_CONFIG`; ``config`` None)."""
     from ..run import load_campaign_results
-    from .ch6_1_runs import book_cache_name
-    return load_campaign_results(book_cache_name(name, cell, config))
+    from .ch6_1_runs import SCORED_CONFIG, book_cache_name
+    return load_campaign_results(book_cache_name(name, cell, SCORED_CONFIG if config is None else config))
 
 
 # ----------------------------------------------------------------------------- both cells
@@ -352,3 +353,85 @@ def adaptive_report(cell: str = "physical", seed: int = 0, serial_loss: bool = T
 
 
 # group-level classifications (simulated-cell rows, by construction, borderline) for direct calls too
+
+
+# ----------------------------------------------------------------------------- the result, in words
+#: the campaigns of the summary: (cache name, what it is, the dissertation's count or claim)
+SUMMARY_CAMPAIGNS = (
+    ("one-shot", "one-shot self-tuning (Section 6.1)", "no_cancel_valid_tests"),
+    ("one-shot-cancel", "one-shot with zero cancellation (Section 6.1)", "zero_cancel_valid_tests"),
+    ("gain-scheduling", "gain scheduling (Section 6.2)", "gain_schedule_valid_tests"),
+    (ADAPTIVE, "the adaptive regulator, with the serial-line losses (Section 6.3)", "adaptive_valid_tests"),
+    ("fixed", "the fixed controller at 1.45 rad/s (Section 6.5)", "every test of Tuken et al. [1] valid"),
+    ("fixed_prefilter6.5", "the fixed controller at 6.5 rad/s (Section 6.6)", "its one test unstable"),
+    ("one-shot_prefilter6.5", "one-shot at 6.5 rad/s (Section 6.6)", "its one test valid"),
+)
+
+
+def _printed_count(claim: str) -> str:
+    """The dissertation's count (a claim of :mod:`tuken.reference`) or its words."""
+    if " " in claim:
+        return claim
+    return f"{int(reference.claim(claim))} of 10 valid"
+
+
+def _stop_kind(reason: str) -> str:
+    """A run's first reason in a few words: why it stopped, or the Table 5.1 item it missed."""
+    r = reason.split(": ", 1)[1] if reason.startswith("run stopped") else reason
+    for key, what in (("unstable", "went unstable"), ("implausible torque", "hit the torque rail"),
+                      ("actuator position differs", "lost actuator steps"), ("limit switch", "hit the limit switch"),
+                      ("preparation failed", "found no usable model"), ("safety stop", "was stopped by the cell")):
+        if key in r:
+            return what
+    return "missed " + r.split(" = ")[0] if " = " in r else r[:40]
+
+
+def campaign_verdicts(name: str, cell: str = "physical", config: str | None = None) -> dict:
+    """What a cached campaign gave: ``n``, ``valid``, ``completed`` and ``why`` (kind of failure ->
+    count over the invalid runs, :func:`_stop_kind` of each run's first reason); None if not cached."""
+    try:
+        d = _cache(name, cell, config)
+    except FileNotFoundError:
+        return None
+    why: dict = {}
+    for r in d["runs"]:
+        if not r["valid"] and r["reasons"]:
+            k = _stop_kind(r["reasons"][0])
+            why[k] = why.get(k, 0) + 1
+    nv, nc, n = _valid_of(d)
+    return {"n": n, "valid": nv, "completed": nc, "why": dict(sorted(why.items(), key=lambda kv: -kv[1]))}
+
+
+def result_summary(names=None, config: str | None = None) -> str:
+    """The Chapter 6 result in a few sentences of Markdown, from the results cache: per campaign the
+    valid tests on the physical and on the identified cell, the dissertation's count, and why the
+    invalid runs were invalid.  Every number is computed here (the book shows this text as it is).
+
+    Parameters
+    ----------
+    names : sequence of str, optional
+        Cache names (default: all of :data:`SUMMARY_CAMPAIGNS`).
+    config : str, optional
+        The strategies' configuration (default: the scored one, the listing's).
+
+    Returns
+    -------
+    str
+    """
+    from .ch6_1_runs import SCORED_CONFIG
+    cfg = SCORED_CONFIG if config is None else config
+    rows = [r for r in SUMMARY_CAMPAIGNS if names is None or r[0] in names]
+    lines = []
+    for name, what, printed in rows:
+        parts = []
+        for cell in CELLS:
+            v = campaign_verdicts(name, cell, cfg)
+            if v is None:
+                parts.append(f"not run on the {cell} cell")
+                continue
+            txt = f"{v['valid']} of {v['n']} valid on the {cell} cell"
+            if v["why"]:
+                txt += " (the others " + ", ".join(f"{k}: {c}" for k, c in v["why"].items()) + ")"
+            parts.append(txt)
+        lines.append(f"- **{what}**: " + "; ".join(parts) + f". The dissertation: {_printed_count(printed)}.")
+    return "\n".join(lines)

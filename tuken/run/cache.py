@@ -16,7 +16,10 @@ RESULTS_DIR = Path(__file__).resolve().parent.parent / "data" / "results"
 
 
 #: strategy options that the results cache stores, and the name suffix of each
-CACHE_VARIANTS = {(("serial_loss", True),): "serial-loss", (("config", "robust"),): "robust"}
+CACHE_VARIANTS = {(("serial_loss", True),): "serial-loss", (("config", "robust"),): "robust",
+                  # the fixed controller's robust alternative: the re-identified design with the robust
+                  # configuration (the default fixed controller, ENGINE's, has no configuration)
+                  (("config", "robust"), ("model", "nominal-cell")): "robust"}
 
 
 def campaign_variant(strategy_options: dict | None) -> str | None:

@@ -17,7 +17,7 @@ from tuken import __version__
 from tuken.cycle import FTLB_RPM_PER_BHP, ReferenceCycle
 from tuken.epa import ValidationReport, slope_contributions, validate
 
-__all__ = ["CycleRun", "failed_run", "REGRESSION_ITEMS", "RULES"]
+__all__ = ["CycleRun", "failed_run", "configuration_text", "REGRESSION_ITEMS", "RULES"]
 
 #: (quantity, statistic) of the twelve regression items, in Table 6.5's order
 REGRESSION_ITEMS = tuple((q, s) for s in ("se", "m", "r2", "b") for q in ("speed", "torque", "power"))
@@ -82,6 +82,12 @@ class CycleRun:
         where = (f"at {t:.1f} s of the {len(self.reference)}-s cycle" if math.isfinite(t)
                  else "before the cycle started")
         return f"run stopped {where}: {self.abort_reason}"
+
+    @property
+    def configuration(self) -> dict:
+        """The choices the strategy ran with: named configuration, estimator, tau, observer rule,
+        models (``{}`` for a run whose task failed before the strategy existed)."""
+        return dict(self.strategy_info.get("configuration") or {})
 
     @property
     def n_measured(self) -> int:
@@ -183,7 +189,7 @@ class CycleRun:
         -------
         dict
             ``seed``, ``verdict``, ``valid``, ``completed``, ``reasons``, ``abort_reason``,
-            ``stopped_at_s``, ``n_measured``, ``regression`` (the twelve Table 5.1 items,
+            ``stopped_at_s``, ``n_measured``, ``configuration``, ``regression`` (the twelve Table 5.1 items,
             ``"<quantity>_<statistic>"``), ``work_deviation``, ``n_fallbacks``, ``timings_s``,
             ``strategy_info``.
         """
@@ -194,6 +200,7 @@ class CycleRun:
             "regression": {f"{q}_{s}": _f(self.item(q, s)) for q, s in REGRESSION_ITEMS},
             "work_deviation": _f(self.report.work_deviation),
             "n_fallbacks": len(self.fallbacks),
+            "configuration": _clean(self.configuration),
             "timings_s": _clean(self.timings),
             "strategy_info": _clean(self.strategy_info),
         }
@@ -231,6 +238,9 @@ class CycleRun:
         str
         """
         lines = [f"strategy {self.strategy}, seed {self.seed}: {self.verdict}"]
+        cfg = self.configuration
+        if cfg:
+            lines.append(configuration_text(cfg))
         if self.fallbacks:
             lines.append(f"{len(self.fallbacks)} fallbacks, first at {self.fallbacks[0][0]:.1f} s: "
                          f"{self.fallbacks[0][1]}")
@@ -402,3 +412,34 @@ def failed_run(strategy: str, seed: int, cycle: ReferenceCycle, error: BaseExcep
                     fallbacks=(), validation=validation, completed=False, abort_reason=reason,
                     strategy_info={"task_failed": reason})
 
+
+
+def configuration_text(cfg: dict) -> str:
+    """One line: the configuration a run used (:attr:`CycleRun.configuration`).
+
+    Parameters
+    ----------
+    cfg : dict
+        A run's configuration.
+
+    Returns
+    -------
+    str
+    """
+    if cfg.get("fixed_controller") and cfg.get("model") == "engine":
+        return f"controller: {cfg['fixed_controller']}"
+    parts = [f"configuration {cfg.get('name')}"]
+    if cfg.get("estimator"):
+        parts.append(f"estimator {cfg['estimator']}")
+    if cfg.get("tau_s") is not None:
+        parts.append(f"tau {cfg['tau_s']:.2f} s")
+    if cfg.get("observer_rule") is not None:
+        parts.append(f"observer rule {cfg['observer_rule']}")
+    if cfg.get("models"):
+        parts.append("models " + ",".join(str(m) for m in cfg["models"]))
+    if cfg.get("modified"):
+        parts.append("modified: " + ", ".join(cfg["modified"]))
+    text = "; ".join(parts)
+    if cfg.get("fixed_controller"):
+        text += f" ({cfg['fixed_controller']})"
+    return text

@@ -545,6 +545,18 @@ class AdaptiveRegulator(Strategy):
             if not self._reset_reason:
                 self._reset_reason = why + ": parameters reset to Eq 4.35"
 
+    def configuration(self) -> dict:
+        """ENGINE's one configuration (see :meth:`Strategy.configuration`).
+
+        Returns
+        -------
+        dict
+        """
+        return {"name": "engine", "estimator": "recursive PMF (ENGINE: U-D RLS, Ydstie forgetting, model "
+                                               "2 with 0.4 s delay)",
+                "tau_s": self.tau, "observer_rule": "pole (control2i: a_o = a)", "models": [2],
+                "timing": "5 Hz, KDEL = 2", "serial_loss": self.serial_loss, "modified": []}
+
     def describe(self) -> dict:
         """Returns
         -------

@@ -430,15 +430,28 @@ class Strategy:
             mon = self._lost_monitor = LostCommandMonitor(self.c_start, self.limits.counts_per_volt)
         return mon.check(sample, u_prev)
 
+    def configuration(self) -> dict:
+        """The choices this strategy runs with, known before it is prepared (JSON-ready).
+
+        Returns
+        -------
+        dict
+            ``name`` (the named configuration, or None), ``estimator``, ``tau_s``,
+            ``observer_rule``, ``models``, ``timing`` and ``modified`` (fields that differ
+            from the named configuration); strategies add what is theirs.
+        """
+        return {}
+
     def describe(self) -> dict:
         """What the strategy found and how it runs (JSON-ready).
 
         Returns
         -------
         dict
-            ``strategy``, the timing, the lost-command counts and :attr:`info`.
+            ``strategy``, ``configuration`` (:meth:`configuration`), the timing, the
+            lost-command counts and :attr:`info`.
         """
-        d = {"strategy": self.name}
+        d = {"strategy": self.name, "configuration": self.configuration()}
         mon = getattr(self, "_lost_monitor", None)
         if mon is not None:
             d.update(lost_command_events=mon.events, lost_counts=mon.lost)

@@ -28,7 +28,7 @@ import numpy as np
 from tuken.cell import Measurement
 
 from .base import ONESHOT_LIMITS, Action, RSTLaw, Strategy, Timing, control_timing
-from .config import get_config, listing_observer
+from .config import configuration_summary, get_config, listing_observer
 
 __all__ = ["OneShot", "OneShotDesign", "design_from_models", "identify_cell", "DEFAULT_MODELS", "ALL_MODELS"]
 
@@ -163,7 +163,7 @@ def design_from_models(gp, gd, **kw) -> OneShotDesign:
     return OneShotDesign(gp, gd, **kw)
 
 
-def identify_cell(cell, *, speed_rpm=None, models=(1, 2, 3, 4, 5, 6), method="pmf", **ident_options):
+def identify_cell(cell, *, speed_rpm=None, models=None, method=None, config="listing", **ident_options):
     """Both step tests of ``IDENT`` on ``cell`` and the structure/delay search of ``parest``.
 
     Returns ``(gp, gd, records)`` -- the selected throttle-torque and speed-torque
@@ -177,14 +177,22 @@ def identify_cell(cell, *, speed_rpm=None, models=(1, 2, 3, 4, 5, 6), method="pm
         Runs the step tests (``step_tests``).
     speed_rpm : float, optional
         Base speed of the tests (default idle).
-    models : sequence of int
-        Candidate structures (Tables 6.1-6.4).
-    method : str
-        Estimator of :func:`tuken.ident.identify_step`.
+    models : sequence of int, optional
+        Candidate structures (Tables 6.1-6.4); default the configuration's.
+    method : str, optional
+        Estimator of :func:`tuken.ident.identify_step`; default the configuration's
+        (``"pmf-1991"`` for the listing's).
+    config : str or StrategyConfig
+        The configuration that gives ``models``, ``method`` and the identification options
+        not given (default ``"listing"``).
     **ident_options
         More keywords of :func:`tuken.ident.identify_step`.
     """
     from tuken.ident import identify_step
+
+    cfg = get_config(config)
+    _, models, _ = cfg.resolve(models=models)
+    method, ident_options = cfg.identification(method, ident_options)
 
     rec_p, rec_d = cell.step_tests(THROTTLE_STEP, SPEED_STEP, speed_rpm=speed_rpm)
     idp = identify_step(rec_p.y, THROTTLE_STEP, step_index=rec_p.step_index, h=rec_p.h,
@@ -242,9 +250,10 @@ class OneShot(_FixedRSTStrategy):
     observer : optional
         ``"listing"`` (by plant order, :func:`~tuken.strategies.config.listing_observer`),
         ``"search"``, ``"pole"`` or a fixed a_o.
-    method : str
-        Identification method of :func:`tuken.ident.identify_step` (``"pmf"``, or the
-        listing's ``"pmf-1991"``).
+    method : str, optional
+        Estimator of :func:`tuken.ident.identify_step`; default the configuration's
+        (listing ``"pmf-1991"``, robust ``"pmf"``).  Another value is a modification of the
+        configuration, reported in ``describe()["config"]["modified"]``.
     antiwindup : bool
         Section 5.6's anti-reset windup (True) or the listing's loop (False).
     ident_options : dict
@@ -259,16 +268,17 @@ class OneShot(_FixedRSTStrategy):
     limits = ONESHOT_LIMITS
 
     def __init__(self, cancel_zeros: bool = False, tau: float | None = None, models=None,
-                 method: str = "pmf", antiwindup: bool = True, observer=None,
+                 method: str | None = None, antiwindup: bool = True, observer=None,
                  ident_options: dict | None = None, fsample: int | None = None, config="listing"):
         super().__init__(antiwindup)
         cfg = get_config(config)
         self.config = cfg
         tau, models, observer = cfg.resolve(tau, models, observer)
+        method, ident_options = cfg.identification(method, ident_options)
         if fsample is not None and (int(fsample) != fsample or not 1 <= int(fsample) <= 50):
             raise ValueError(f"fsample must be a whole number of Hz in 1..50, got {fsample!r}")
         self.fsample = None if fsample is None else int(fsample)
-        self.ident_options = dict(ident_options or {})
+        self.ident_options = ident_options
         if tau <= 0:
             raise ValueError("tau must be a positive time constant (s)")
         self.cancel_zeros = bool(cancel_zeros)
@@ -283,10 +293,25 @@ class OneShot(_FixedRSTStrategy):
         rng : numpy.random.Generator, optional
             Unused (the preparation is deterministic given the cell).
         """
-        gp, gd, _ = identify_cell(cell, models=self.models, method=self.method, **self.ident_options)
+        gp, gd, _ = identify_cell(cell, models=self.models, method=self.method, config=self.config,
+                                  **self.ident_options)
         self.design = OneShotDesign(gp, gd, cancel_zeros=self.cancel_zeros, tau=self.tau,
                                     observer=self.observer, timing_table=self.config.timing,
                                     h=None if self.fsample is None else 1.0 / self.fsample)
         self._set_timing(self.design)
-        self.info = {"config": self.config.as_dict(), "design": self.design.summary()}
+        self.info = {"config": self.config.as_run(tau=self.tau, models=self.models, observer=self.observer,
+                                                  estimator=self.method, ident_options=self.ident_options),
+                     "estimator": self.method, "design": self.design.summary()}
         self.prepared = True
+
+    def configuration(self) -> dict:
+        """The named configuration as this strategy runs it (see :meth:`Strategy.configuration`).
+
+        Returns
+        -------
+        dict
+        """
+        d = configuration_summary(self.config, tau=self.tau, models=self.models, observer=self.observer,
+                                  estimator=self.method, ident_options=self.ident_options)
+        d["procedure"] = "PROGRAM ONESHOT (IDENT, parest, design, the cycle)"
+        return d

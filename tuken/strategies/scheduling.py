@@ -8,6 +8,12 @@ the *measured* speed between the band centres ("a straight line-interpolation wa
 applied", Section 6.2) and changed bumplessly (signal histories kept, see
 :class:`~tuken.strategies.base.RSTLaw`).
 
+No gain-scheduling program is printed (Appendix C lists ONESHOT and ENGINE only): this is
+ONESHOT's procedure -- ``IDENT``'s step tests, ``parest``'s search with the configuration's
+estimator, ONESHOT's design -- run once per speed band, with the same named configuration
+(:mod:`tuken.strategies.config`) as the one-shot strategy, and reported so
+(``describe()["procedure"]``).
+
 Choices the dissertation leaves open (its gain-scheduling program is not listed):
 
 * one control period for the whole run: chosen from the *median* of the five
@@ -41,7 +47,7 @@ from tuken.cell import Measurement
 from tuken.poly import dc_gain  # noqa: F401  (re-exported: the gains of the feedforward map)
 
 from .base import ONESHOT_LIMITS, Action, RSTLaw, Strategy, Timing, control_timing, interp_poly_sets
-from .config import get_config
+from .config import configuration_summary, get_config
 from .oneshot import SPEED_STEP, OneShotDesign, identify_cell
 
 __all__ = ["GainScheduling", "BANDS_RPM", "ff_gain_at", "feedforward_map_table", "dc_gain"]
@@ -63,15 +69,16 @@ class GainScheduling(Strategy):
     limits = ONESHOT_LIMITS
 
     def __init__(self, bands=BANDS_RPM, tau: float | None = None, cancel_zeros: bool = False,
-                 models=None, method: str = "pmf", antiwindup: bool = True,
+                 models=None, method: str | None = None, antiwindup: bool = True,
                  interpolate: bool = True, ident_options: dict | None = None, observer=None,
                  config="listing"):
         super().__init__()
         cfg = get_config(config)
         self.config = cfg
         tau, models, observer = cfg.resolve(tau, models, observer)
+        method, ident_options = cfg.identification(method, ident_options)
         self.observer = observer
-        self.ident_options = dict(ident_options or {})
+        self.ident_options = ident_options
         bands = tuple((float(a), float(b)) for a, b in bands)
         if not bands or any(b <= a for a, b in bands):
             raise ValueError("bands must be (low, high) rpm pairs with high > low")
@@ -97,7 +104,7 @@ class GainScheduling(Strategy):
             # does at idle (base 1200, test at 1300 rpm); passing the centre itself ran every
             # band's throttle test 100 rpm high (finding C8).
             gp, gd, _ = identify_cell(cell, speed_rpm=float(c) - SPEED_STEP, models=self.models,
-                                      method=self.method, **self.ident_options)
+                                      method=self.method, config=self.config, **self.ident_options)
             ident.append((gp, gd))
         kps = [int(round(gp.delay_s / 0.02)) for gp, _ in ident]
         fs, kdel = control_timing(int(np.median(kps)), self.config.timing)
@@ -111,9 +118,27 @@ class GainScheduling(Strategy):
         self._sets = [(d.R, d.S, d.T, d.b, d.a, d.ff_num, d.ff_den) for d in self.designs]
         #: DC gain of each band's feedforward compensator (counts per rpm)
         self.ff_gains = np.array([dc_gain(d.ff_num, d.ff_den) for d in self.designs])
-        self.info = {"config": self.config.as_dict(), "bands_rpm": [list(b) for b in self.bands],
+        self.info = {"config": self.config.as_run(tau=self.tau, models=self.models, observer=self.observer,
+                                                  estimator=self.method, ident_options=self.ident_options),
+                     "estimator": self.method,
+                     "procedure": "no gain-scheduling program is printed: ONESHOT's procedure (IDENT, "
+                                  "parest, design) per speed band, interpolated in the measured speed",
+                     "bands_rpm": [list(b) for b in self.bands],
                      "designs": [d.summary() for d in self.designs]}
         self.prepared = True
+
+    def configuration(self) -> dict:
+        """The named configuration as this strategy runs it (see :meth:`Strategy.configuration`).
+
+        Returns
+        -------
+        dict
+        """
+        d = configuration_summary(self.config, tau=self.tau, models=self.models, observer=self.observer,
+                                  estimator=self.method, ident_options=self.ident_options)
+        d["procedure"] = ("no gain-scheduling program is printed: ONESHOT's procedure (IDENT, parest, "
+                          "design) per speed band, interpolated in the measured speed (Section 6.2)")
+        return d
 
     def _params_at(self, speed):
         if self.interpolate:

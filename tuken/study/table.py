@@ -338,7 +338,9 @@ class Study:
             return fig
         ncol = min(n, 2 if n == 4 else 3)
         nrow = int(math.ceil(n / ncol))
-        fig, axes = plt.subplots(nrow, ncol, figsize=(4.1 * ncol, 3.5 * nrow), squeeze=False, layout="constrained")
+        # 3.1 in per panel and 9-pt text: at least 9 px high in the book at 1280 px (the PNG is scaled
+        # to the text column)
+        fig, axes = plt.subplots(nrow, ncol, figsize=(3.1 * ncol, 3.0 * nrow), squeeze=False, layout="constrained")
         im = None
         for ax, s in zip(axes.flat, self.strategies):
             agg = self._pool(s, (x, y))
@@ -347,16 +349,16 @@ class Study:
             z = np.full((len(ys), len(xs)), np.nan)
             for (px, py), (v, m) in agg.items():
                 z[ys.index(py), xs.index(px)] = v / m
-                ax.text(xs.index(px), ys.index(py), f"{v}/{m}", ha="center", va="center", fontsize=7,
+                ax.text(xs.index(px), ys.index(py), f"{v}/{m}", ha="center", va="center", fontsize=9,
                         color="k" if v / m > 0.35 else "w")
             im = ax.imshow(z, origin="lower", cmap="RdYlGn", vmin=0, vmax=1, aspect="auto")
-            ax.set_xticks(range(len(xs)), [f"{v:.3g}" for v in xs], fontsize=7)
-            ax.set_yticks(range(len(ys)), [f"{v:.3g}" for v in ys], fontsize=7)
-            ax.set_xlabel(_label(x), fontsize=8)
-            ax.set_ylabel(_label(y), fontsize=8)
+            ax.set_xticks(range(len(xs)), [f"{v:.3g}" for v in xs], fontsize=9)
+            ax.set_yticks(range(len(ys)), [f"{v:.3g}" for v in ys], fontsize=9)
+            ax.set_xlabel(_label(x), fontsize=9)
+            ax.set_ylabel(_label(y), fontsize=9)
             ax.plot(np.interp(nom[x], xs, range(len(xs))), np.interp(nom[y], ys, range(len(ys))),
                     "kx", ms=9, mew=2)
-            ax.set_title(s, fontsize=9)
+            ax.set_title(s, fontsize=10)
         for ax in list(axes.flat)[n:]:
             ax.set_visible(False)
         if im is not None:

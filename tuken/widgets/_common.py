@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import io
 
-__all__ = ["Memo", "canvas", "interactive_figure", "png", "show_png"]
+__all__ = ["Memo", "busy_indicator", "canvas", "interactive_figure", "png", "show_png"]
 
 
 def canvas(fig):
@@ -60,21 +60,56 @@ class Memo:
         return self._values[key]
 
 
+#: what the busy indicator shows while a callback computes
+BUSY_HTML = ('<span class="tuken-busy" style="color:#8a6d00">&#8987; updating the figure for the new '
+             'setting&hellip;</span>')
+
+
+class busy_indicator:
+    """A line under a widget's controls that says "updating" while its callback runs.
+
+    ``with busy:`` sets the text as the callback starts (the kernel sends it to the page at once,
+    before the computation) and clears it when the callback ends, also after an error.
+    :meth:`attach` puts the line just above the widget's output area.
+    """
+
+    def __init__(self):
+        import ipywidgets as W
+        self.widget = W.HTML(value="", layout=W.Layout(min_height="1.5em"))
+
+    def __enter__(self):
+        self.widget.value = BUSY_HTML
+        return self
+
+    def __exit__(self, *exc):
+        self.widget.value = ""
+        return False
+
+    def attach(self, w):
+        kids = list(w.children)
+        w.children = tuple(kids[:-1] + [self.widget, kids[-1]])
+        w.busy = self
+        return w
+
+
 def interactive_figure(update, figure, controls: dict):
     """``ipywidgets.interactive`` whose callback returns ``update(**values)`` (a view) after
-    showing it with ``figure`` (``figure.update(view)``, then its PNG); the widget's
-    ``figure`` attribute is ``figure``."""
+    showing it with ``figure`` (``figure.update(view)``, then its PNG), with a
+    :class:`busy_indicator` above the figure; the widget's ``figure`` attribute is ``figure``."""
     import functools
 
     import ipywidgets as W
 
+    busy = busy_indicator()
+
     @functools.wraps(update)
     def callback(**values):
-        view = update(**values)
-        figure.update(view)
-        show_png(figure.png())
+        with busy:
+            view = update(**values)
+            figure.update(view)
+            show_png(figure.png())
         return view
 
     w = W.interactive(callback, **controls)
     w.figure = figure
-    return w
+    return busy.attach(w)

@@ -324,7 +324,8 @@ def design_widget(plant: str = "Eq 6.10 (3rd order)", tau: float = 0.30, a_o: fl
     """``ipywidgets.interactive`` around :func:`explore_design`.
 
     Children (in order): plant dropdown, ``tau`` slider (0.10-1.00 s), ``a_o`` slider
-    (0.00-0.95), ``integrator`` and ``cancel_zeros`` check boxes, then the output area.
+    (0.00-0.95), ``integrator`` and ``cancel_zeros`` check boxes, the busy indicator (says
+    "updating" while a new setting computes), then the output area.
     ``widget.result`` holds the latest :class:`DesignView`.
     """
     import ipywidgets as W
@@ -340,14 +341,16 @@ def design_widget(plant: str = "Eq 6.10 (3rd order)", tau: float = 0.30, a_o: fl
         cancel_zeros=W.Checkbox(value=cancel_zeros, description="cancel zeros"),
     )
     figure = DesignFigure()
+    from tuken.widgets._common import busy_indicator, show_png
+    busy = busy_indicator()
 
     def update(plant, tau, a_o, integrator, cancel_zeros):
-        from tuken.widgets._common import show_png
-        view = explore_design(plant, tau, a_o, integrator, cancel_zeros, draw=False)
-        figure.update(view, _sweep(plant, view.tau, view.integrator, view.cancel_zeros))
-        show_png(figure.png())
+        with busy:
+            view = explore_design(plant, tau, a_o, integrator, cancel_zeros, draw=False)
+            figure.update(view, _sweep(plant, view.tau, view.integrator, view.cancel_zeros))
+            show_png(figure.png())
         return view
 
     w = W.interactive(update, **controls)
     w.figure = figure
-    return w
+    return busy.attach(w)

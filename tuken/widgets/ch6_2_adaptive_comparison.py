@@ -53,6 +53,8 @@ class CycleView:
     n_fallbacks: int
     completed: bool
     stop_text: str
+    #: one line: the configuration the strategy ran (estimator, tau, observer rule)
+    configuration: str = ""
 
     def __repr__(self):
         state = "completed" if self.completed else self.stop_text
@@ -77,14 +79,18 @@ def run_short_cycle(strategy: str = "one-shot", seed: int = 0, duration_s: int =
                     draw: bool = True, config: str | None = None) -> CycleView:
     """Prepare ``strategy`` on ``SimulatedTestCell(seed=seed)`` and run the first ``duration_s``
     seconds of the cycle (``tuken.run.run_cycle`` on ``cycle.segment``); optionally draw it.
-    ``config``: the strategy configuration (``"listing"``, the default, or ``"robust"``;
-    ignored for the adaptive regulator, which has one)."""
+    ``config``: the strategy configuration (None: :data:`tuken.strategies.config.DEFAULT_CONFIG`,
+    the listing's; or ``"robust"``; ignored for the adaptive regulator, which has one, and for
+    ENGINE's fixed controller, which designs nothing)."""
     from tuken.cycle import denormalize
     from tuken.run import run_cycle
+    from tuken.run.result import configuration_text
     _check(strategy, seed, duration_s, prefilter)
     cycle = denormalize().segment(0, int(duration_s) + 1)
     opts = {} if float(prefilter) == 1.45 else {"prefilter": float(prefilter)}
-    sopts = {"config": config} if config is not None and strategy != "adaptive" else None
+    from tuken.strategies.config import DEFAULT_CONFIG
+    config = DEFAULT_CONFIG if config is None else config
+    sopts = {"config": config} if strategy not in ("adaptive", "fixed") else None
     r = run_cycle(strategy, cycle=cycle, seed=int(seed), progress=False, cell_options=opts, strategy_options=sopts)
     items = {}
     for key in ITEMS:
@@ -97,7 +103,7 @@ def run_short_cycle(strategy: str = "one-shot", seed: int = 0, duration_s: int =
     view = CycleView(strategy, int(seed), int(duration_s), float(prefilter), np.asarray(r.time_s, float),
                      np.asarray(r.reference.torque_ftlb, float), np.asarray(r.torque_ftlb, float),
                      np.asarray(r.reference.speed_rpm, float), np.asarray(r.speed_rpm, float), items, failed,
-                     len(r.fallbacks), bool(r.completed), r.stop_text)
+                     len(r.fallbacks), bool(r.completed), r.stop_text, configuration_text(r.configuration))
     if draw:
         import matplotlib.pyplot as plt
         fig = _draw(view)
@@ -123,6 +129,8 @@ def _texts(v: CycleView) -> tuple[str, str]:
         why = "\n".join(textwrap.wrap(f"Why: {v.stop_text}", 90))
     title = (f"{v.strategy}, simulated test cell, seed {v.seed}, first {v.duration_s} s, prefilter "
              f"{v.prefilter_rad_s:g} rad/s\n{txt}")
+    if v.configuration:
+        title += "\n" + textwrap.shorten(v.configuration, 120)
     return title, why
 
 
@@ -164,7 +172,7 @@ class CycleFigure:
             a.legend(fontsize=8, loc="upper right")
         self.why = _why_box(at, "")
         self.why.set_visible(False)
-        self.title = at.set_title(" \n ", fontsize=9)
+        self.title = at.set_title(" \n \n ", fontsize=9)
         fig.tight_layout()
 
     def update(self, v: CycleView) -> None:
@@ -198,15 +206,17 @@ setting seen before answers at once."""
 
 
 def cycle_widget(strategy: str = "one-shot", seed: int = 0, duration_s: int = 200, prefilter: float = 1.45,
-                 config: str = "robust"):
+                 config: str | None = None):
     """``ipywidgets.interactive`` around :func:`run_short_cycle`.
 
     Children: ``strategy`` dropdown, ``seed`` slider (0-9), ``duration`` slider (120-300 s, step 30),
     ``prefilter`` toggle (1.45 / 6.5 rad/s), then the output.  ``widget.result`` is the latest
-    :class:`CycleView`.  ``config``: the strategies' configuration, fixed for the widget; the
-    robust one by default, because on the physical cell the listing's stops the one-shot and
-    fixed controllers within seconds (finding S11), which leaves nothing to explore."""
+    :class:`CycleView`.  ``config``: the strategies' configuration, fixed for the widget (None:
+    the listing's, :data:`tuken.strategies.config.DEFAULT_CONFIG`)."""
     import ipywidgets as W
+
+    from tuken.strategies.config import DEFAULT_CONFIG
+    config = DEFAULT_CONFIG if config is None else config
     _check(strategy, seed, duration_s, prefilter)
     style = {"description_width": "initial"}
     controls = dict(

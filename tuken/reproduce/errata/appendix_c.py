@@ -6,7 +6,8 @@ import numpy as np
 
 from .catalogue import Evidence, evidence_for
 
-__all__ = ['evidence_forget_index', 'evidence_convert_zeta_one', 'evidence_start_count', 'evidence_tustin55']
+__all__ = ['evidence_forget_index', 'evidence_convert_zeta_one', 'evidence_start_count', 'evidence_tustin55',
+           'evidence_as2_digits']
 
 
 @evidence_for("EC.1")
@@ -70,3 +71,23 @@ def evidence_tustin55() -> Evidence:
     err = float(max(np.max(np.abs(np.asarray(b) / a[0] - rb / ra[0])), np.max(np.abs(np.asarray(a) / a[0] - ra / ra[0]))))
     return Evidence("fifth-order Tustin transform", (("max coefficient difference vs python-control", err),),
                     "the generic transform replaces the six hand-expanded tustin* routines.", bool(err < 1e-9))
+
+
+@evidence_for("EC.19")
+def evidence_as2_digits() -> Evidence:
+    """The listing's as2 against the exact zero-order hold of 1/(s + 1)^2 at h = 0.02 s."""
+    from ...ident import poisson_filter_coefficients
+    from ..ch4_parameter_estimation import LISTING_FILTER_TEXT
+    h = 0.02
+    bank = poisson_filter_coefficients(h=h, lam=1.0, order=3, hold="zoh")
+    exact = float(bank.den[1][2])
+    printed = LISTING_FILTER_TEXT["as2"]
+    exact_text = f"{exact:.16f}"
+    vals = (("sampling period h (s)", h), ("last five digits as printed", int(printed[-5:])),
+            ("last five digits, exact", int(exact_text[-5:])),
+            ("leading digits that agree", next(i for i, (a, b) in enumerate(zip(printed[2:], exact_text[2:]))
+                                               if a != b)),
+            ("relative error", abs(float(printed) / exact - 1)))
+    holds = bool(printed[:-5] == exact_text[:-5] and printed[-5:] == exact_text[-5] + exact_text[-5:-1])
+    return Evidence("as2 of tmodel4-tmodel6 against the exact zero-order hold", vals,
+                    "the exact digits with one typed twice and the last one lost.", holds)

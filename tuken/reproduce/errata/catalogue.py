@@ -9,7 +9,6 @@ registration without its counterpart.
 from __future__ import annotations
 
 import html
-import re
 import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -163,38 +162,17 @@ class Erratum:
 
     def to_page_markdown(self) -> str:
         """The entry as the errata page shows it under its heading (MyST Markdown): kind and place,
-        what is printed, what holds instead, and a closed Provenance dropdown with the engineering
-        note and the transcription line numbers (moved out of the reader's text)."""
+        what is printed, what holds instead.  Written for the reader: the transcription's line
+        numbers and the engineers' note ids stay in the catalogue (:attr:`finding`, the TOML
+        files), not on the page."""
         from ...reference import split_line_refs
-        refs: list[str] = []
-
-        lines_seen: set[str] = set()
 
         def clean(text: str) -> str:
             cleaned, found = split_line_refs(text)
-            for ref in found:       # a line already cited (the place usually lists them all) is not repeated
-                numbers = set(re.findall(r"\d+", ref))
-                if not numbers <= lines_seen:
-                    refs.append(ref)
-                    lines_seen.update(numbers)
             return cleaned.lstrip(";, ") if found else text
         where, printed, holds = clean(self.where), clean(self.printed), clean(self.holds)
         lines = [f"*{self.kind}*" + (f"; {where}." if where else "."), "",
                  f"* **Printed:** {printed}", f"* **Holds instead:** {holds}"]
-        notes = []
-        if self.finding:
-            files = list(dict.fromkeys(re.findall(r"findings_[a-z]+", self.finding)))
-            paths = ", ".join(f"`book/findings/{f}.md`" for f in files)
-            plural = "s" * (len(files) > 1)
-            if self.finding == ", ".join(files):      # the note file only, no item in it
-                notes.append(f"The engineers' notes on this item: project file{plural} {paths} (not part of the book).")
-            else:
-                notes.append(f"The engineers' notes on this item: {self.finding} (project file{plural} {paths}, "
-                             "not part of the book).")
-        if refs:
-            notes.append("Transcription references: " + "; ".join(refs) + ".")
-        if notes:
-            lines += ["", "```{dropdown} Provenance", *notes, "```"]
         if self.evidence is None:
             lines += ["", "*Textual erratum: quoted from the text or the listing; nothing to compute.*"]
         return "\n".join(lines)

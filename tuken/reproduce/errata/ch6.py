@@ -13,6 +13,7 @@ from ._helpers import _a, _add, _case_polys, _hu, _match_roots
 from .catalogue import Evidence, evidence_for
 
 __all__ = ["evidence_tau", "evidence_eq_6_2_6_11", "evidence_eq_6_13", "evidence_eq_6_12_6_13",
+           "evidence_table_6_4_damping", "evidence_dominant_pair",
            "evidence_eq_6_18_6_20", "evidence_roots_tables", "evidence_table_6_10_6_11",
            "evidence_means_vs_appendix_b", "TTestEvidence", "evidence_t_tests", "evidence_t_test_samples",
            "evidence_zero_cancellation_claim", "evidence_improvement_percentages", "evidence_prefilter_swap",
@@ -109,11 +110,61 @@ def evidence_eq_6_12_6_13() -> Evidence:
             ("rounding bound of each residual", tuple(bound[1:])),
             ("printed unstable root of R", ref.claim("eq6_12_unstable_root")),
             ("root of the printed R", float(np.real(np.roots(R)[np.argmax(np.abs(np.roots(R)))]))))
-    holds = bool(abs(cl[2] - target[2]) > 10 and np.all(np.abs(resid) <= bound))
+    from ..ch5_controller_design import PLANT_6_10_JOINT, inside_rounding_misfits
+    joint = inside_rounding_misfits(PLANT_6_10_JOINT)
+    worst = max(max(joint[eq]) for eq in ("6.12", "6.13", "6.14"))
+    vals += (("largest miss of Eqs 6.12-6.14 by the best plant found for Eqs 6.12-6.17 together (half-units)",
+              round(worst, 1)),)
+    holds = bool(abs(cl[2] - target[2]) > 10 and np.all(np.abs(resid) <= bound) and worst > 1)
     return Evidence("Eqs 6.12-6.13 on the plant of Eq 6.10", vals,
                     "as printed, A R + B S misses (z-a)^3 z^3 only through the dropped digit of E6.3; with 461.6 "
-                    "every coefficient agrees within the printed rounding, so Eqs 6.12-6.13 do solve the "
-                    "pole-placement equation for Eq 6.10 (with the unstable root -14.4 of R).", holds)
+                    "every residual lies within the bound of A, B, R and S each rounded on its own. That bound "
+                    "does not make one plant inside Eq 6.10's rounding give R and S: the best one found still "
+                    "misses a coefficient by several half-units.", holds)
+
+
+@evidence_for("E6.22")
+def evidence_table_6_4_damping() -> Evidence:
+    """Damping ratio and natural frequency of the complex poles printed in Table 6.4 (models 2-6)."""
+    zetas, wns = [], []
+    for d in ref.load("6.4").as_dicts():
+        pair = [p for p in d["poles"] if complex(p).imag > 0]
+        if pair:
+            p = complex(pair[0])
+            zetas.append(-p.real / abs(p))
+            wns.append(abs(p))
+    vals = (("damping ratios, models 2-6", tuple(round(z, 3) for z in zetas)),
+            ("smallest and largest damping ratio", (round(min(zetas), 3), round(max(zetas), 3))),
+            ("natural frequencies, models 2-6 (rad/s)", tuple(round(w, 2) for w in wns)),
+            ("smallest and largest natural frequency (rad/s)", (round(min(wns), 2), round(max(wns), 2))),
+            ("the text's damping ratio", ref.claim("speed_torque_damping_approx")))
+    holds = bool(max(zetas) < ref.claim("speed_torque_damping_approx") - 0.03)
+    return Evidence("Table 6.4: damping of the complex poles", vals,
+                    "every printed model has a damping ratio below the text's 0.7.", holds)
+
+
+@evidence_for("E6.23")
+def evidence_dominant_pair() -> Evidence:
+    """For each printed model of Tables 6.2 and 6.4 with a complex pair and a real pole: is the pair the
+    slowest (nearest the imaginary axis)?"""
+    rows, slower = [], []
+    for t in ("6.2", "6.4"):
+        for d in ref.load(t).as_dicts():
+            poles = [complex(p) for p in d["poles"]]
+            pair = [p for p in poles if p.imag > 0]
+            real = [p.real for p in poles if p.imag == 0]
+            if pair and real:
+                r = max(real)
+                rows.append((f"Table {t} case {d['case']}: slowest real pole, real part of the pair",
+                             (r, pair[0].real)))
+                if r > pair[0].real:
+                    slower.append((t, d["case"]))
+    zeros = [complex(z).real for z in ref.load("6.4").as_dicts()[4]["zeros"]]
+    vals = tuple(rows) + (("models whose real pole is slower than the pair", tuple(f"{t}/{c}" for t, c in slower)),
+                          ("Table 6.4 case 5: its zero", tuple(zeros)))
+    holds = bool(slower == [("6.2", 5), ("6.2", 6), ("6.4", 5), ("6.4", 6)])
+    return Evidence("Tables 6.2 and 6.4: which poles are slowest", vals,
+                    "the complex pair is not the slowest pole in four of the six models with a real pole.", holds)
 
 
 @evidence_for("E6.5")
