@@ -77,17 +77,16 @@ REVIEWED = {
     ("ch4_parameter_estimation.ipynb", "so Table 6.1's selected model agrees with its own model-1 row"):
         "about the table6.1-model1 rows (printed case-5 model re-identified with model 1): by construction and "
         "consistent; the rows flagged are the simulated cell's models, another group",
+    ("ch4_parameter_estimation.ipynb", "the noise-free ELS row of Table 4.2 and the noise-free"):
+        "the summary's 'Reproduced' item names its Table 4.2 rows (the noise-free ELS row, the PMF denominators "
+        "at every level, the noise-free PMF SSE), all reproduced; the other Table 4.2 rows are in the "
+        "'Inconclusive' and 'Not reproduced' items",
 }
 
 #: overstated claims that the issue lists on pages this change does not own (fixed by their owners):
 #: (notebook, words of the sentence) -> what the scorecard says.  The test fails when one is fixed
 #: (then remove it here) or when a new one appears.
-PENDING = {
-    ("ch5_controller_design.ipynb", "only τ = 0.30 s reproduces the printed designs"):
-        "t2 of Eq 6.9 is a misprint no plant reproduces (eq6.7-6.9-non-cancelling#7 not reproduced)",
-    ("ch7_conclusions.ipynb", "Holds on the simulator, more strongly than printed"):
-        "Tables 6.5-6.6's rows are mostly not reproduced or inconclusive; the claim is about the ranking",
-}
+PENDING: dict = {}
 
 
 @pytest.fixture(scope="module")

@@ -235,7 +235,7 @@ EXPECTED = {
         'tests with every zero of B(z) inside the unit circle (of 10)': R,
         'tests with the perfect-cancellation feedforward (of 10)': R,
         'smallest |zero of B(z)| (text: zeros between 0.3 and 0.8)': N,
-        'largest |zero of B(z)|': P,
+        'largest |zero of B(z)|': N,
         'smallest observer zero a_o of the ten designs (text: 0.3-0.5)': N,
         'largest observer zero a_o of the ten designs': N,
     },
@@ -367,7 +367,7 @@ def test_totals(tables):
     """Totals over the rows whose status is not borderline; the borderline row counts as one of two."""
     rows = [r for t in tables.values() for r in t]
     tot = {s: sum(1 for r in rows if r.status == s and not r.borderline) for s in (R, P, N, I)}
-    assert tot == {R: 12, P: 11, N: 192, I: 66}
+    assert tot == {R: 12, P: 10, N: 193, I: 66}
     assert sum(r.borderline for r in rows) == 4
 
 

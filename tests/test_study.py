@@ -56,9 +56,11 @@ def test_nominal_point_is_the_calibrated_cell():
     o = cell_options({})
     assert o["params"] == p and o["prefilter"] == 1.45 and o["turbocharged"] and o["serial_small_command_loss"] == 0
     nom = nominal()
-    # governor valve of the calibration: K = 2000 N/m, m_e = 5 kg, beta = 27.9 N s/m
-    assert nom["gov_wn"] == pytest.approx(20.0, rel=1e-4)
-    assert nom["gov_damping"] == pytest.approx(27.93 / 200.0, rel=1e-3)
+    # governor valve of the calibration (the damped governor of the frozen cell): K = 2000 N/m,
+    # m_e = 2 kg, beta = 85.4 N s/m -> omega_n = sqrt(K/m_e), zeta = beta / (2 sqrt(K m_e))
+    assert (p.gov_k_n_m, p.gov_me_kg, p.gov_beta_ns_m) == (2000.0, 2.0, 85.4)
+    assert nom["gov_wn"] == pytest.approx(math.sqrt(1000.0), rel=1e-4)
+    assert nom["gov_damping"] == pytest.approx(85.4 / (2 * math.sqrt(4000.0)), rel=1e-3)
     assert nom["delay"] == pytest.approx(p.act_latency_s + p.injection_lag_s + 45.0 / 1200.0)
     assert cell_options(nom)["params"] == p
 

@@ -252,9 +252,13 @@ def selected_models() -> ComparisonTable:
                                       f"({_estimator()}); the listing's one-shot strategy designs from this model"))
         c1, c2 = res.candidate(1), res.candidate(2)
         p = reference.load(tab).as_dicts()
+        pr, cr = p[0]["SSE"] / p[1]["SSE"], c1.sse / c2.sse
+        kind = "worse" if cr > 1 else "better"
         rows.append(Comparison(f"Table {tab}", f"{name}: SSE of model 1 / SSE of model 2 (first order 'not "
-                               "suitable')", p[0]["SSE"] / p[1]["SSE"], c1.sse / c2.sse, 0.5, relative=True, reason="ratio of the cell's model-1 and model-2 SSE; the "
-                                                         "claim holds if it is well above 1"))
+                               "suitable')", pr, cr, 0.5, relative=True,
+                               reason=f"the ratio itself is scored: the printed SSEs give {pr:.3g}, the cell's seed-0 "
+                                      f"record {cr:.3g}; model 1 fits {kind} than model 2 on the cell (the text's "
+                                      "claim in kind is about the direction, this row about the size)"))
     return ComparisonTable("Tables 6.1/6.3: which model the SSE search selects (seed 0)", tuple(rows),
                            note="selected model: categorical, exact match required; SSE ratio: relative tolerance 50 %, "
                                 "consistent within twice (cell rule)")
@@ -380,22 +384,32 @@ def one_shot_designs() -> ComparisonTable:
     n_inside = int(sum(bool(z.size) and bool(np.all(np.abs(z) < 1)) for z in zsets))
     zr = ", ".join(f"{z:.2f}" for z in zeros)
     nd = len(des)
+    zrange = (reference.claim("feedforward_zero_min"), reference.claim("feedforward_zero_max"))
+    orange = (reference.claim("observer_zero_min"), reference.claim("observer_zero_max"))
     rows = [
         Comparison("Section 6.1", "tests with every zero of B(z) inside the unit circle (of 10)", 10.0,
-                   float(n_inside), 0.5, unit="tests", reason=f"zeros of B(z): {zr}"),
+                   float(n_inside), 0.5, unit="tests",
+                   reason=f"zeros of B(z): {zr}; not true by construction in this configuration: a sampled "
+                          "second-order model's zero is always inside, but the listing's search also selects "
+                          "models with continuous zeros (3 and 6), which can sample outside"),
         Comparison("Section 6.1", "tests with the perfect-cancellation feedforward (of 10)", 10.0, float(n_cancel),
                    0.5, unit="tests", reason="feedforward kind of each stored design"),
+        # the text states ranges ("between 0.3 and 0.8", "0.3-0.5"): each end of the designs' spread is
+        # scored against the printed range (distance outside it), not against one end as a point value
         Comparison("Section 6.1", "smallest |zero of B(z)| (text: zeros between 0.3 and 0.8)",
                    reference.claim("feedforward_zero_min"), float(np.nanmin(np.abs(zeros))), 0.05,
-                   reason=f"largest-modulus zero of B(z) of each of the {nd} designs: {zr}"),
+                   printed_range=zrange,
+                   reason=f"largest-modulus zero of B(z) of each of the {nd} designs: {zr}; scored as the range "
+                          "0.3-0.8"),
         Comparison("Section 6.1", "largest |zero of B(z)|", reference.claim("feedforward_zero_max"),
-                   float(np.nanmax(np.abs(zeros))), 0.05, reason="as above"),
+                   float(np.nanmax(np.abs(zeros))), 0.05, printed_range=zrange,
+                   reason="as above; scored as the range 0.3-0.8"),
         Comparison("Section 6.1", "smallest observer zero a_o of the ten designs (text: 0.3-0.5)",
-                   reference.claim("observer_zero_min"), float(a_o.min()), 0.05,
+                   reference.claim("observer_zero_min"), float(a_o.min()), 0.05, printed_range=orange,
                    reason="the listing's observer rule: a_o = 0 for first order, the desired pole for second "
-                          "order, the search from 0 for third order"),
+                          "order, the search from 0 for third order; scored as the range 0.3-0.5"),
         Comparison("Section 6.1", "largest observer zero a_o of the ten designs", reference.claim("observer_zero_max"),
-                   float(a_o.max()), 0.05, reason="as above"),
+                   float(a_o.max()), 0.05, printed_range=orange, reason="as above; scored as the range 0.3-0.5"),
     ]
     return ComparisonTable(f"Section 6.1: the one-shot designs ({SCORED_CONFIG} configuration, physical cell, "
                            f"{nd} of 10 seeds designed)", tuple(rows),

@@ -7,7 +7,8 @@ import numpy as np
 from .catalogue import Evidence, evidence_for
 
 __all__ = ['evidence_forget_index', 'evidence_convert_zeta_one', 'evidence_start_count', 'evidence_tustin55',
-           'evidence_as2_digits']
+           'evidence_as2_digits', 'evidence_filter_digits',
+           'evidence_engine_parentheses']
 
 
 @evidence_for("EC.1")
@@ -91,3 +92,40 @@ def evidence_as2_digits() -> Evidence:
     holds = bool(printed[:-5] == exact_text[:-5] and printed[-5:] == exact_text[-5] + exact_text[-5:-1])
     return Evidence("as2 of tmodel4-tmodel6 against the exact zero-order hold", vals,
                     "the exact digits with one typed twice and the last one lost.", holds)
+
+
+@evidence_for("EC.20")
+def evidence_filter_digits() -> Evidence:
+    """The listing's third- and fourth-order Poisson filter numerators against the exact zero-order hold."""
+    from ...ident import poisson_filter_coefficients
+    from ..ch4_parameter_estimation import LISTING_FILTER_TEXT
+    bank = poisson_filter_coefficients(h=0.02, lam=1.0, order=3, hold="zoh")
+    names = {2: ("bt1", "bt2", "bt3"), 3: ("bfo1", "bfo2", "bfo3", "bfo4")}
+    vals, correct = [("sampling period h (s)", 0.02)], []
+    for k, group in names.items():
+        for i, n in enumerate(group):
+            exact = float(bank.num[k][i + 1])
+            rel = abs(float(LISTING_FILTER_TEXT[n]) / exact - 1)
+            digits = int(np.floor(-np.log10(rel)))        # significant digits that agree
+            correct.append(digits)
+            vals.append((f"{n}: relative error", rel))
+    vals.append(("fewest correct significant digits", min(correct)))
+    vals.append(("most correct significant digits", max(correct)))
+    holds = bool(max(correct) < 13)
+    return Evidence("bt1-bt3 and bfo1-bfo4 against the exact zero-order hold of 1/(s + 1)^3 and 1/(s + 1)^4", tuple(vals),
+                    "typed to 15 digits but right to fewer; harmless to the filters.", holds)
+
+
+@evidence_for("EC.21")
+def evidence_engine_parentheses() -> Evidence:
+    """ENGINE's two damping-ratio tests, as the listing prints them: parentheses opened and closed."""
+    from ... import reference
+    vals, extra = [], []
+    for name, test in (("listing.engine_damping_min", "< 0.7"), ("listing.engine_damping_max", "> 1.2")):
+        text = reference.claims()[name]["text"]
+        opened, closed = text.count("("), text.count(")")
+        extra.append(closed - opened)
+        vals += [(f"test {test}: parentheses opened", opened), (f"test {test}: closed", closed)]
+    return Evidence("ENGINE's damping-ratio tests (theta(1)/(2 sqrt(theta(2))) against 0.7 and 1.2)", tuple(vals),
+                    "each line closes one parenthesis more than it opens; a Fortran compiler rejects it, so the "
+                    "program that ran had them balanced.", bool(extra == [1, 1]))
