@@ -154,8 +154,8 @@ def internal_notes(visible: str, full: str, page_name: str) -> list[str]:
     out = []
     text = visible + "\n" + full
     for what, pattern in NOTE_PATTERNS.items():
-        if page_name in ALLOWED.get(what, ()):
-            continue
+        if any(page_name == a or page_name.startswith(a + "_") for a in ALLOWED.get(what, ())):
+            continue                        # the errata page and its sections (errata_ch3, ...)
         hit = re.search(pattern, text)
         if hit:
             ctx = text[max(0, hit.start() - 40): hit.end() + 40].replace("\n", " ")

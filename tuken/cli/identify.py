@@ -31,6 +31,9 @@ def add_parser(subparsers):
                         "IDENT/parest/tmodel1-6 to the letter) or robust (pmf)")
     p.add_argument("--method", default=None, choices=("pmf", "pmf-1991", "srivc"),
                    help="identification method of tuken.ident.identify_step instead of the configuration's")
+    p.add_argument("--criterion", default=None, choices=("sse", "bic", "aicc", "aic", "yic"),
+                   help="selection among the six models instead of the configuration's: sse (the listing's "
+                        "least SSE), bic, aicc, aic or yic")
     p.add_argument("--cell", choices=("physical", "identified"), default="physical",
                    help="simulated cell: the physical model (default) or the dissertation's identified models")
     p.add_argument("--json", action="store_true", help="print JSON instead of tables")
@@ -118,8 +121,10 @@ def main(args) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     if args.json:
+        criterion = getattr(args, "criterion", None) or get_config(config).identification(method)[1].get(
+            "criterion", "sse")
         doc = {"prefilter_rad_s": args.prefilter, "seed": args.seed, "cell": cell, "config": config,
-               "estimator": method}
+               "estimator": method, "method": method, "criterion": criterion}
         for k, res in out.items():
             doc[k] = {"selected": None if res.best is None else _cand(res.best),
                       "candidates": [_cand(c) for c in res.candidates]}
