@@ -56,6 +56,7 @@ from .catalogue import (
                         errata,
                         evidence,
                         evidence_for,
+                        evidence_status,
                         summary,
 )
 from .ch3 import *  # noqa: F403
@@ -79,5 +80,5 @@ SCORECARD = ("errata-table3.1-si-units", "errata-table6.2-6.4-roots", "errata-ta
              "errata-table6.5-6.7-6.12-means")
 
 __all__ = ["KINDS", "CHAPTERS", "Erratum", "Evidence", "ERRATA", "TABLES", "SCORECARD", "errata", "by_id",
-           "evidence", "evidence_for", "summary", "ErrataSummary", "counts_by_kind",
+           "evidence", "evidence_for", "summary", "ErrataSummary", "counts_by_kind", "evidence_status",
            *_all_3, *_all_4, *_all_5, *_all_6, *_all_a, *_all_c]

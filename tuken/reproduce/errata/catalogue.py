@@ -18,7 +18,7 @@ from ...text import format_value as _fmt
 from .._rules import scored_tables
 
 __all__ = ["KINDS", "CHAPTERS", "Erratum", "Evidence", "evidence_for", "load", "errata", "by_id", "evidence",
-           "summary", "ErrataSummary", "counts_by_kind", "tables"]
+           "summary", "ErrataSummary", "counts_by_kind", "tables", "evidence_status"]
 
 KINDS = ("misprint", "does not follow", "claim does not hold", "listing vs text", "listing error")
 
@@ -250,6 +250,18 @@ def by_id(ident: str) -> Erratum:
 def evidence(ident: str):
     """Compute the evidence of erratum ``ident`` (None for a textual one)."""
     return by_id(ident).compute()
+
+
+def evidence_status(ident: str) -> str:
+    """One line on what the evidence of erratum ``ident`` shows: ``"textual"`` (nothing to
+    compute), ``"confirmed"`` / ``"NOT confirmed"`` (an :class:`Evidence`), or the status counts of
+    a comparison table (``"1 reproduced, 17 consistent, ..."``)."""
+    ev = evidence(ident)
+    if ev is None:
+        return "textual"
+    if isinstance(ev, Evidence):
+        return "confirmed" if ev.holds else "NOT confirmed"
+    return ", ".join(f"{n} {s}" for s, n in ev.counts().items() if n)
 
 
 def counts_by_kind() -> dict[str, int]:
