@@ -24,8 +24,10 @@ parts:
         sections:
           - file: notebooks/scorecard_rules
           - file: notebooks/scorecard_open
-          - file: notebooks/scorecard_ch3_ch5
+          - file: notebooks/scorecard_ch3_ch4
+          - file: notebooks/scorecard_ch5
           - file: notebooks/scorecard_ch6
+          - file: notebooks/scorecard_ch6_bands
       - file: notebooks/errata
         sections:
           - file: notebooks/errata_ch3

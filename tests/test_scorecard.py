@@ -4,6 +4,7 @@ import json
 import math
 import re
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -413,3 +414,15 @@ def test_the_cache_key_changes_with_any_package_file(tmp_path, monkeypatch):
     assert memo.cache_dir() == tmp_path / "c"
     monkeypatch.delenv("TUKEN_CACHE_DIR")
     assert memo.cache_dir() == tmp_path.parent / "_build" / ".tuken_cache"
+
+
+def test_every_group_is_on_one_scorecard_page():
+    """The book's row pages (tuken.scorecard.PAGES) show every group once, and each page exists."""
+    from tuken.scorecard import PAGES, Scorecard
+    card = Scorecard.cached()
+    where = {name: [p for p in PAGES if name in card.page(p).groups] for name in card.groups}
+    assert all(len(pages) == 1 for pages in where.values()), {n: p for n, p in where.items() if len(p) != 1}
+    root = Path(__file__).resolve().parents[1]
+    assert all((root / "notebooks" / f"{p}.ipynb").exists() for p in PAGES)
+    with pytest.raises(KeyError, match="no scorecard page"):
+        card.page("scorecard_ch9")

@@ -43,7 +43,18 @@ from .tables import scorecard_html
 
 __all__ = ["Comparison", "ComparisonTable", "Scorecard", "STATUSES", "KINDS", "RULES", "TOTALS",
            "tolerance_cap", "capped", "welch", "campaign_mean", "campaign_sd", "monte_carlo", "collect_cached",
-           "source_hash", "cache_path"]
+           "source_hash", "cache_path", "PAGES"]
+
+#: the book's pages of scorecard rows: page (notebook name) -> the group-name prefixes it shows.
+#: Every group is on exactly one page (``tests/test_scorecard.py``).
+PAGES = {
+    "scorecard_ch3_ch4": ("table3", "eq3", "ch3", "ch4", "eq4", "table4", "table6.1-model1"),
+    "scorecard_ch5": ("sec5", "table5", "eq5", "eq6", "errata"),
+    "scorecard_ch6": ("table6.1-cell", "table6.2", "table6.3", "table6.4", "table6.1-6.3", "fig6", "table6.5",
+                      "table6.6", "table6.7", "sec6.1"),
+    "scorecard_ch6_bands": ("table6.8", "table6.9", "table6.10", "table6.11", "table6.12", "table6.13", "sec6.4",
+                            "sec6.6", "tableB", "calibration"),
+}
 
 
 # ----------------------------------------------------------------------------- the scorecard
@@ -100,6 +111,12 @@ class Scorecard:
     def select(self, *prefixes: str) -> Scorecard:
         """The groups whose names start with one of ``prefixes`` (``card.select("table4", "eq4")``)."""
         return Scorecard({n: t for n, t in self.groups.items() if n.startswith(prefixes)})
+
+    def page(self, name: str) -> Scorecard:
+        """The groups of book page ``name`` (:data:`PAGES`), in the scorecard's order."""
+        if name not in PAGES:
+            raise KeyError(f"no scorecard page {name!r}; pages are {', '.join(PAGES)}")
+        return self.select(*PAGES[name])
 
     def uncounted(self) -> ComparisonTable:
         """Rows that are not counted: readings of a counted row, or evidence that is not a reproduction."""
