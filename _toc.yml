@@ -5,12 +5,25 @@ parts:
     chapters:
       - file: book/ch1_2_introduction
       - file: notebooks/ch3_system_modelling
+        sections:
+          - file: notebooks/ch3_dynamics_calibration
+          - file: notebooks/ch3_hardware_interface
       - file: notebooks/ch4_parameter_estimation
+        sections:
+          - file: notebooks/ch4_noise
+          - file: notebooks/ch4_throttle_speed_torque
       - file: notebooks/ch4_positivity_rule
       - file: notebooks/ch5_1_epa_cycle
       - file: notebooks/ch5_controller_design
+        sections:
+          - file: notebooks/ch5_section_6_1_designs
+          - file: notebooks/ch5_rounding_explorer
       - file: notebooks/ch6_1_self_tuning
+        sections:
+          - file: notebooks/ch6_1_campaigns
       - file: notebooks/ch6_2_adaptive_comparison
+        sections:
+          - file: notebooks/ch6_2_both_cells
       - file: notebooks/ch7_conclusions
       - file: notebooks/ch8_robustness
   - caption: Appendices

@@ -27,7 +27,7 @@ expressions of its current execution, ``tests/nbcache.py``), opened in JupyterLa
 jupyterlab-myst; it fails on raw MyST (``{eval}``, ``{glue``, ``:class:``, a directive fence), a
 MyST error, a visible helper cell, or an inline number that does not show the value the book shows.
 
-Usage: ``python tests/live_widgets_check.py [--notebook ch5_controller_design.ipynb]
+Usage: ``python tests/live_widgets_check.py [--notebook ch5_rounding_explorer.ipynb]
 [--moves 5] [--max-latency 1.0] [--keep-open]``.  Needs ``chromium`` and
 ``chromium-driver`` (apt) and the pinned ``selenium`` and ``jupyterlab`` (requirements.txt).
 """
@@ -482,7 +482,7 @@ def myst_notebooks() -> list[str]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--notebook", default="ch5_controller_design.ipynb")
+    ap.add_argument("--notebook", default="ch5_rounding_explorer.ipynb")
     ap.add_argument("--moves", type=int, default=5)
     ap.add_argument("--max-latency", type=float, default=1.0,
                     help="bound of the median latency under load, per unit of load per core (s)")

@@ -45,8 +45,10 @@ NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 #: chapters, so that it reads back the tables they computed (:func:`tuken.reproduce._rules.cached_table`)
 #: instead of computing them again; ch7 last, so that it finds the scorecard that the scorecard
 #: notebook collected (and cached on disk)
-ORDER = ("ch6_2_adaptive_comparison", "ch6_1_self_tuning", "ch4_parameter_estimation", "ch3_system_modelling",
-         "ch5_controller_design", "errata", "ch5_1_epa_cycle", "scorecard", "toolkit_own_data", "ch8_robustness")
+ORDER = ("ch4_noise", "ch6_2_both_cells", "ch6_2_adaptive_comparison", "ch6_1_campaigns", "ch6_1_self_tuning",
+         "ch4_throttle_speed_torque", "ch3_dynamics_calibration", "ch5_rounding_explorer", "ch5_section_6_1_designs",
+         "ch4_parameter_estimation", "ch3_system_modelling", "ch5_controller_design", "errata", "ch5_1_epa_cycle",
+         "scorecard", "toolkit_own_data", "ch8_robustness")
 
 
 def _order(paths):

@@ -74,10 +74,10 @@ from prose_numbers import overstated, positive_claims, sources  # noqa: E402
 #: claims the check flags that are true of the rows they mean (the check matches whole tables):
 #: (notebook, words of the sentence) -> why the claim holds.
 REVIEWED = {
-    ("ch4_parameter_estimation.ipynb", "so Table 6.1's selected model agrees with its own model-1 row"):
+    ("ch4_throttle_speed_torque.ipynb", "so Table 6.1's selected model agrees with its own model-1 row"):
         "about the table6.1-model1 rows (printed case-5 model re-identified with model 1): by construction and "
         "consistent; the rows flagged are the simulated cell's models, another group",
-    ("ch4_parameter_estimation.ipynb", "the noise-free ELS row of Table 4.2 and the noise-free"):
+    ("ch4_throttle_speed_torque.ipynb", "the noise-free ELS row of Table 4.2 and the noise-free"):
         "the summary's 'Reproduced' item names its Table 4.2 rows (the noise-free ELS row, the PMF denominators "
         "at every level, the noise-free PMF SSE), all reproduced; the other Table 4.2 rows are in the "
         "'Inconclusive' and 'Not reproduced' items",
