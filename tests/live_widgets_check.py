@@ -342,9 +342,10 @@ RAW_MYST = ("{glue", "{eval}", ":class:", "```{", ":::{", "{dropdown}", "{admoni
 
 READ_PAGE = """
 const nb = window.jupyterapp.shell.currentWidget.content;
-const out = {raw: [], visibleHelpers: [], text: '', rendered: 0, cells: nb.widgets.length, errors: []};
+const out = {raw: [], visibleHelpers: [], text: '', rendered: 0, markdown: 0, cells: nb.widgets.length, errors: []};
 nb.widgets.forEach((c, i) => {
   const m = c.model;
+  if (m.type === 'markdown') out.markdown += 1;
   const tags = (m.getMetadata && m.getMetadata('tags')) || [];
   const hidden = tags.includes('remove-cell') || tags.includes('remove-input') || tags.includes('hide-input');
   if (m.type === 'markdown') {
@@ -420,10 +421,16 @@ def reading_check(notebooks: list[str]) -> int:
                 const nb = window.jupyterapp.shell.currentWidget.content;
                 nb.widgets.forEach(c => { if (c.model.type === 'markdown') c.rendered = true; });""")
             time.sleep(1.0)
-            for frac in range(0, 101, 5):
-                drv.execute_script("const n = document.querySelector('.jp-WindowedPanel-outer,"
-                                   " .jp-Notebook'); n.scrollTop = n.scrollHeight * arguments[0] / 100;", frac)
-                time.sleep(0.15)
+            # a cell renders when it is scrolled into view: scroll through until every markdown cell
+            # has rendered (more slowly on each pass, for a busy machine), at most four passes
+            for attempt in range(4):
+                for frac in range(0, 101, 5):
+                    drv.execute_script("const n = document.querySelector('.jp-WindowedPanel-outer,"
+                                       " .jp-Notebook'); n.scrollTop = n.scrollHeight * arguments[0] / 100;", frac)
+                    time.sleep(0.15 * (attempt + 1))
+                page = drv.execute_script(READ_PAGE)
+                if page and page["rendered"] >= page["markdown"]:
+                    break
             page = _wait(lambda: (lambda r: r if r and r["rendered"] else None)(
                 drv.execute_script(READ_PAGE)), 60, f"{name}'s markdown to render")
             text = page["text"]
