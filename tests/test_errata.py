@@ -193,7 +193,7 @@ def test_the_page_renders_every_entry_from_the_catalogue():
              for c in json.loads(nb.read_text(encoding="utf-8"))["cells"]]
     seen = []
     for i, c in enumerate(cells):
-        m = re.fullmatch(r"### (E[0-9A-C]+\.\d+): (.*)", "".join(c["source"]))
+        m = re.fullmatch(r"###? (E[0-9A-C]+\.\d+): (.*)", "".join(c["source"]))
         if c["cell_type"] != "markdown" or not m:
             continue
         e = E.by_id(m.group(1))
