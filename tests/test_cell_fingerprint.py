@@ -13,7 +13,7 @@ from tuken.plant.calibrate import FINGERPRINT
 
 CELLS = ("physical", "identified")
 
-#: items the frozen cells (commit 2177828) miss, measured at the freeze (/work/coord/fingerprint.md):
+#: items the frozen cells (commit 2177828) miss, measured at the freeze (notes/wave-2026-12-22/fingerprint.md):
 #: calibration failures, reported on the scorecard (group calibration-fingerprint)
 KNOWN_MISSES = {
     ("physical", "throttle", "models 2 or 3 selected"), ("physical", "throttle", "model 6 selected"),
