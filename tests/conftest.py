@@ -70,7 +70,8 @@ SLOW_TESTS = (
 
 def _mark(items):
     for item in items:
-        name = item.module.__name__.rsplit(".", 1)[-1] if item.module else ""
+        mod = getattr(item, "module", None)          # notebook cells (nbval) have no module
+        name = mod.__name__.rsplit(".", 1)[-1] if mod else ""
         if name.startswith(NUMERICS_MODULES):
             item.add_marker(pytest.mark.numerics)
         if any(name == mod and item.name.startswith(prefix) for mod, prefix in SLOW_TESTS):

@@ -327,8 +327,10 @@ class CycleLoop:
                 if j >= win and not cycle.motoring[jr]:
                     rms = math.sqrt(sum(err_sq[-win:]) / win)
                     if rms > abort_rms:
+                        # no time in the reason: the run's stop text gives the cycle time of the stop
+                        # (CycleRun.stop_text), and the cell's own clock would be a second time scale
                         return (f"unstable: RMS load-torque error {rms:.0f} ft-lb over the last "
-                                f"{win} s (limit {abort_rms:g}) at {s.t:.1f} s")
+                                f"{win} s (limit {abort_rms:g})")
                 if bar is not None:
                     bar.update(1)
         except SafetyStop as exc:
