@@ -3,6 +3,15 @@
 Run: .venv/bin/python benchmarks/ident_toolkit_mc.py [n_rao_garnier=100] [n_step=50]
      .venv/bin/python benchmarks/ident_toolkit_mc.py structure [n_seeds=30] [n_seeds_delay_search=n_seeds]
 
+     .venv/bin/python benchmarks/ident_toolkit_mc.py noise [n_seeds=200] [n_seeds_delay_search=40]
+
+``noise``: SRIVC against RIVC-BJ (``method="rivcbj"``) under AR(1) 0.9 noise at 10 dB on the
+same benchmark records (1000 samples, PRBS, delay 0.35 s known): empirical SD over the RMS
+standard error of every parameter and the 95 % coverage, for (1,0), (2,1) and (3,1); then the
+(2,1) plant with the delay searched at 10 and 0 dB: delay mean and SD, coverage of the
+profile-likelihood interval, and how many fits raised ``IdentificationWarning``.  Writes
+``ident_toolkit_mc_noise.json`` and ``ident_toolkit_mc_noise.md``.
+
 ``structure``: the structure-selection rates of every criterion on the benchmark-like records
 of ``tests/test_ident_structure.py`` (PRBS, 1000 samples at h = 0.05 s, 15 dB white noise,
 delays drawn from 0-1 s, truth simulated by scipy on a grid 50 times finer; plants (1,0),
@@ -97,7 +106,82 @@ def structure_tables(n_seeds, n_search):
     print("\n".join(md))
 
 
-if __name__ == "__main__" and len(sys.argv) > 1 and sys.argv[1] == "structure":
+def noise_tables(n_seeds, n_search):
+    """SD/SE calibration of SRIVC and RIVC-BJ under AR(1) 0.9 noise at 10 dB (known delay), and
+    the delay, its profile-likelihood interval and the warnings with the delay searched."""
+    import warnings
+
+    from test_ident_structure import PLANTS, benchmark_record
+
+    from tuken.ident import IdentificationWarning, NoInformationError
+    rows = []
+    for nm in ((1, 0), (2, 1), (3, 1)):
+        num, den = PLANTS[nm]
+        truth = np.r_[den[1:], num]
+        for method in ("srivc", "rivcbj"):
+            th, se, secs, failed = [], [], 0.0, 0
+            for s in range(n_seeds):
+                u, y, td = benchmark_record(nm, 5000 + s, snr_db=10.0, noise=0.9, delay=0.35)
+                t0 = time.perf_counter()
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", IdentificationWarning)
+                    try:
+                        r = identify(u, y, 0.05, structure=nm, method=method, delay_s=td)
+                    except NoInformationError:
+                        failed += 1              # the iteration went astray: no model returned
+                        continue
+                    finally:
+                        secs += time.perf_counter() - t0
+                th.append(r.theta), se.append(r.se)
+            th, se = np.array(th), np.array(se)
+            ratio = th.std(0, ddof=1) / np.sqrt(np.mean(se ** 2, 0))
+            cover = np.mean(np.abs(th - truth) <= 1.959964 * se, 0)
+            rows.append(dict(table="calibration", structure=list(nm), method=method, seeds=n_seeds, failed=failed,
+                             sd_over_se=ratio.tolist(), coverage_95=cover.tolist(), seconds_per_run=secs / n_seeds))
+            print(nm, method, "SD/SE", np.round(ratio, 2), "coverage", np.round(cover, 2), "failed", failed, flush=True)
+    for snr in (10.0, 0.0):
+        for method in ("srivc", "rivcbj"):
+            d, cov, wid, warned, secs = [], 0, [], 0, 0.0
+            for s in range(n_search):
+                u, y, td = benchmark_record((2, 1), 6000 + s, snr_db=snr, noise=0.9, delay=0.35)
+                t0 = time.perf_counter()
+                with warnings.catch_warnings(record=True) as w:
+                    warnings.simplefilter("always", IdentificationWarning)
+                    r = identify(u, y, 0.05, structure=(2, 1), method=method, delay_s="search", max_delay_s=1.2)
+                secs += time.perf_counter() - t0
+                warned += any(issubclass(x.category, IdentificationWarning) for x in w)
+                lo, hi = r.delay_interval
+                cov += lo <= td <= hi
+                d.append(float(r.delay_s)), wid.append(hi - lo)
+            rows.append(dict(table="delay", snr_db=snr, method=method, seeds=n_search, delay_mean=float(np.mean(d)),
+                             delay_sd=float(np.std(d, ddof=1)), interval_coverage=cov / n_search,
+                             median_interval_width_s=float(np.median(wid)), warned=warned,
+                             seconds_per_run=secs / n_search))
+            print(snr, method, rows[-1], flush=True)
+    md = ["| plant (n, m) | method | seeds | no model | SD/SE per parameter | 95 % coverage | s/run |",
+          "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if r["table"] == "calibration":
+            md.append(f"| {tuple(r['structure'])} | {r['method']} | {r['seeds']} | {r['failed']} | "
+                      + ", ".join(f"{v:.2f}" for v in r["sd_over_se"]) + " | "
+                      + ", ".join(f"{100 * v:.0f} %" for v in r["coverage_95"]) + f" | {r['seconds_per_run']:.2f} |")
+    md += ["", "| SNR (dB) | method | seeds | delay mean (s) | delay SD (s) | 95 % interval covers 0.35 s "
+           "| median width (s) | warned | s/run |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if r["table"] == "delay":
+            md.append(f"| {r['snr_db']:g} | {r['method']} | {r['seeds']} | {r['delay_mean']:.4f} | {r['delay_sd']:.4f} "
+                      f"| {100 * r['interval_coverage']:.0f} % | {r['median_interval_width_s']:.4f} | {r['warned']} "
+                      f"| {r['seconds_per_run']:.2f} |")
+    here = pathlib.Path(__file__)
+    here.with_name("ident_toolkit_mc_noise.json").write_text(json.dumps(rows, indent=1) + "\n")
+    here.with_name("ident_toolkit_mc_noise.md").write_text("\n".join(md) + "\n")
+    print("\n".join(md))
+
+
+if __name__ == "__main__" and len(sys.argv) > 1 and sys.argv[1] == "noise":
+    n1 = int(sys.argv[2]) if len(sys.argv) > 2 else 200
+    noise_tables(n1, int(sys.argv[3]) if len(sys.argv) > 3 else 40)
+elif __name__ == "__main__" and len(sys.argv) > 1 and sys.argv[1] == "structure":
     n1 = int(sys.argv[2]) if len(sys.argv) > 2 else 30
     structure_tables(n1, int(sys.argv[3]) if len(sys.argv) > 3 else n1)
 elif __name__ == "__main__":

@@ -16,7 +16,9 @@ Public API (see each docstring):
   :class:`IdentificationWarning`; structures :func:`resolve_structure`, :data:`PRESETS`.
 * One-shot identification: :func:`identify_step`, :class:`StepIdentification`,
   :class:`Candidate`, :func:`step_record`.
-* :func:`srivc` (refined instrumental variables), :class:`MISOEstimator` (streaming MISO
+* :func:`srivc` (refined instrumental variables), :func:`rivc` (refined IV with a Box-Jenkins
+  noise model, offsets and initial states; :class:`NoiseModel`, :func:`fit_arma`,
+  :func:`select_arma`), :class:`MISOEstimator` (streaming MISO
   estimator of the continuous adaptive regulator), :func:`table_4_2_experiment`,
   :func:`table_4_3_experiment`, :func:`monte_carlo` (Section 4.3.3).
 """
@@ -53,6 +55,7 @@ from .pmf import (
                   poisson_filter_coefficients,
                   step_moments,
 )
+from .rivc import OFFSETS, NoiseModel, RIVCResult, fit_arma, rivc, select_arma
 from .rls import (
                   UDRLS,
                   CovarianceRLS,
@@ -79,5 +82,6 @@ __all__ = [
     "DiscreteModel", "convert_listing", "discretize", "listing_roots", "sampled_step_response", "tustin", "zoh",
     "Candidate", "StepIdentification", "METHODS", "identify_step", "step_record",
     "SRIVCResult", "srivc", "srivc_step", "EQ_4_35_THETA", "MISOEstimator",
+    "NoiseModel", "RIVCResult", "fit_arma", "rivc", "select_arma", "OFFSETS",
     "monte_carlo", "table_4_2_experiment", "table_4_3_experiment",
 ]

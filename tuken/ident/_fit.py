@@ -23,7 +23,7 @@ __all__ = ["Identification", "choose_lam", "CRITERIA", "DEFAULT_CRITERION", "IDE
 CRITERIA = ("bic", "aicc", "aic", "yic", "sse")
 #: default of :func:`tuken.ident.identify` (``criterion``); the step front end keeps the listing's "sse"
 DEFAULT_CRITERION = "bic"
-IDENTIFY_METHODS = ("srivc", "pmf", "pmf-1991")
+IDENTIFY_METHODS = ("srivc", "rivcbj", "pmf", "pmf-1991")
 #: F statistic of the fit below which a record carries no information (module docstring)
 MIN_F = 10.0
 
@@ -45,8 +45,15 @@ class Identification(ModelView):
         (the "fit" of MATLAB's ``compare``).  r2 : 1 - SSE / sum(y - mean y)^2.
     aic, aicc, bic, yic : information criteria (``identify``'s module docstring).
     F : F statistic of the fit against "no response".
-    iterations, converged : of SRIVC (0 and True for the PMF methods); ``converged`` says only
-        that the iteration converged, :attr:`validation` whether the model passes its tests.
+    iterations, converged : of SRIVC or RIVC (0 and True for the PMF methods); ``converged`` says
+        only that the iteration converged, :attr:`validation` whether the model passes its tests.
+    noise : :class:`~tuken.ident.NoiseModel` (``method="rivcbj"``: the ARMA noise model) or None.
+    nuisance, nuisance_se : the estimated offset [output units], trend [output units/s] and
+        initial-state weights ``g0 ..`` (``offset=``, ``initial_state=``), and their standard errors.
+    nuisance_response : their part of the record, n(t_k) (None when none was estimated).
+    delay_interval : (lo, hi), the 95 % profile-likelihood interval of a searched delay [s]
+        (several inputs: one per input; None when the delay was given); :attr:`delay_se` is its
+        half-width / 1.96.
     candidates : every structure fitted (for ``structure="search"``), the selected one
         included.  criterion : the selection criterion.  u, y : the record.
     validation : :class:`~tuken.ident.Validation`, the residual tests (whiteness, independence
@@ -88,6 +95,11 @@ class Identification(ModelView):
     aicc: float = float("nan")
     bic: float = float("nan")
     validation: object = field(default=None, repr=False)
+    noise: object = None
+    nuisance: dict = field(default_factory=dict)
+    nuisance_se: dict = field(default_factory=dict, repr=False)
+    nuisance_response: object = field(default=None, repr=False)
+    delay_interval: object = None
 
     @property
     def model(self):
@@ -121,8 +133,23 @@ class Identification(ModelView):
                 f"delay {np.round(self.delay_s, 4)} s, fit {self.fit:.2f} %, YIC {self.yic:.3g}")
 
     def residuals(self) -> np.ndarray:
-        """``y - yhat`` over the record."""
-        return self.y - self.simulate()
+        """``y - yhat`` over the record (the estimated offset, trend and free response included in yhat)."""
+        r = self.y - self.simulate()
+        return r if self.nuisance_response is None else r - self.nuisance_response
+
+    def innovations(self) -> np.ndarray:
+        """The residuals whitened by the noise model, ``D/C (y - yhat)`` (without one: the residuals)."""
+        r = self.residuals()
+        return r if self.noise is None else self.noise.whiten(r)
+
+    @property
+    def delay_se(self) -> float:
+        """Standard error of a searched delay [s] from its profile-likelihood interval (NaN if none)."""
+        if self.delay_interval is None:
+            return float("nan") if np.ndim(self.delay_s) == 0 else np.full(np.size(self.delay_s), np.nan)
+        iv = np.asarray(self.delay_interval, float)
+        se = (iv[..., 1] - iv[..., 0]) / (2 * 1.959963984540054)
+        return float(se) if se.ndim == 0 else se
 
     def summary(self) -> str:
         """The model, its standard errors, the criteria and the residual tests, as text."""
@@ -130,6 +157,16 @@ class Identification(ModelView):
         se = self.se
         names = [f"a{i}" for i in range(1, self.den.size)] + [f"b{i}" for i in range(np.size(self.num))]
         lines.append("  " + ", ".join(f"{k} = {v:.5g} +- {s:.2g}" for k, v, s in zip(names, self.theta, se)))
+        if self.delay_interval is not None:
+            ivs = np.atleast_2d(np.asarray(self.delay_interval, float))
+            ds = np.atleast_1d(np.asarray(self.delay_s, float))
+            lines.append("  " + "; ".join(f"delay {d:.4g} s, 95 % profile-likelihood interval [{a:.4g}, {b:.4g}] s"
+                                          for d, (a, b) in zip(ds, ivs)))
+        if self.noise is not None:
+            lines.append(f"  noise {self.noise!r}")
+        if self.nuisance:
+            lines.append("  " + ", ".join(f"{k} = {v:.5g} +- {self.nuisance_se.get(k, float('nan')):.2g}"
+                                          for k, v in self.nuisance.items()))
         lines.append(f"  SSE {self.sse:.4g}, R2 {self.r2:.4f}, AIC {self.aic:.5g}, AICc {self.aicc:.5g}, "
                      f"BIC {self.bic:.5g}, YIC {self.yic:.3g}; selected by {self.criterion!r}; "
                      f"iteration {'converged' if self.converged else 'NOT converged'} ({self.iterations})")

@@ -57,9 +57,10 @@ class ModelView(ThetaView):
     @property
     def tf(self):
         """Delay-free continuous model as ``control.TransferFunction`` (MISO: 1 x r); the
-        delay is kept as its attribute ``delay_s`` (python-control has no delay type; use
-        :meth:`tf_pade` for a rational approximation; ``pole_placement(model.tf, h=...)``
-        sees the delay)."""
+        delay is kept as its attribute ``delay_s`` (python-control has no delay type and drops
+        the attribute in every operation; use :meth:`tf_sampled` for the sampled model with the
+        delay exact, :meth:`tf_pade` for a rational approximation; ``pole_placement(model.tf,
+        h=...)`` sees the delay)."""
         import control
         if np.ndim(self.num) == 1:
             g = control.tf(self.num, self.den)
@@ -67,6 +68,16 @@ class ModelView(ThetaView):
             g = control.tf([[list(r) for r in self.num]], [[list(self.den)] * len(self.num)])
         g.delay_s = self.delay_s if np.ndim(self.delay_s) else float(self.delay_s)
         return g
+
+    def tf_sampled(self, h: float | None = None):
+        """SISO model sampled with a zero-order hold, its delay exact in the rational function:
+        ``control.TransferFunction`` (dt = h) of z^-d tf(z), the fractional part of the delay
+        folded in, so that every python-control operation (series, feedback, responses) keeps
+        the delay, which the ``delay_s`` attribute of :attr:`tf` does not survive.  Default h:
+        the identification sampling period."""
+        if np.ndim(self.num) != 1:
+            raise ValueError("tf_sampled is for single-input models")
+        return self.discretize(h).tf_with_delay
 
     def tf_pade(self, order: int = 3):
         """SISO model with the delay replaced by its Pade approximation of ``order``."""

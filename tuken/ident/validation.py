@@ -20,8 +20,15 @@ Independence from the input (cross-correlation)
 Delay at the end of its grid
     a searched delay within half a sampling period of the largest delay tried: the search
     was probably cut off.
+At rest, no offset (when :func:`tuken.ident.identify` gives ``rest_basis``)
+    the residuals regressed on what the model leaves out, a constant offset and the free
+    response of an initial state (the impulse responses of s^i/A(s)), by feasible generalised
+    least squares: the residuals' own AR(10) colour, fitted after the regression, whitens both
+    sides, and N ln(SSE_0/SSE_1) is compared with chi^2(q).  A significant result means that
+    the record does not start at rest or carries an offset: subtract the operating point, or
+    let ``identify`` estimate it (``offset=``, ``initial_state=``).
 
-A model *passes* when neither test is rejected at level ``alpha`` (default 0.01) and the
+A model *passes* when no test is rejected at level ``alpha`` (default 0.01) and the
 delay is not at the end of its grid.  :func:`tuken.ident.identify` raises
 :class:`IdentificationWarning` when it does not; a fit whose residuals are only coloured
 (independent of the input) keeps its estimates, and the warning says that its standard errors
@@ -136,6 +143,13 @@ class Validation:
     cross_p: float
     delay_at_grid_end: bool = False
     notes: tuple = ()
+    rest_s: float = 0.0
+    rest_p: float = 1.0
+
+    @property
+    def at_rest(self) -> bool:
+        """No significant offset or initial-state response left in the residuals."""
+        return bool(self.rest_p >= self.alpha)
 
     @property
     def white(self) -> bool:
@@ -147,14 +161,15 @@ class Validation:
 
     @property
     def passed(self) -> bool:
-        """Independent of the input, white, and the delay inside its grid."""
-        return bool(self.independent and self.white and not self.delay_at_grid_end)
+        """Independent of the input, white, at rest, and the delay inside its grid."""
+        return bool(self.independent and self.white and self.at_rest and not self.delay_at_grid_end)
 
     def describe(self) -> str:
         """One line: passed or not, and the p values."""
         head = "passes its residual tests" if self.passed else "FAILS its residual tests"
         return (f"{head}: input cross-correlation p = {self.cross_p:.3g}, whiteness (Ljung-Box) "
-                f"p = {self.whiteness_p:.3g}" + (", delay at the end of its grid" if self.delay_at_grid_end else ""))
+                f"p = {self.whiteness_p:.3g}" + (f", offset/initial state p = {self.rest_p:.3g}" if not self.at_rest else "")
+                + (", delay at the end of its grid" if self.delay_at_grid_end else ""))
 
     def summary(self) -> str:
         """The tests and notes as a few lines of text."""
@@ -166,7 +181,8 @@ class Validation:
         return {"lags": self.lags, "alpha": self.alpha, "whiteness_q": self.whiteness_q,
                 "whiteness_p": self.whiteness_p, "cross_s": self.cross_s, "cross_p": self.cross_p,
                 "delay_at_grid_end": self.delay_at_grid_end, "white": self.white,
-                "independent": self.independent, "passed": self.passed, "notes": list(self.notes)}
+                "independent": self.independent, "rest_s": self.rest_s, "rest_p": self.rest_p,
+                "at_rest": self.at_rest, "passed": self.passed, "notes": list(self.notes)}
 
     def __repr__(self) -> str:
         return f"Validation({self.describe()})"
@@ -193,9 +209,29 @@ class Validation:
         return fig
 
 
+def _rest_test(e, B, order=10):
+    """(statistic, p value) of the at-rest test (module docstring): e on the columns of B."""
+    N = e.size
+    coef = np.linalg.lstsq(B, e, rcond=None)[0]
+    e1 = e - B @ coef
+    p = int(min(order, N // 10))
+    a = np.ones(1)
+    if p >= 1:
+        X = np.column_stack([e1[p - i - 1: N - i - 1] for i in range(p)])
+        a = np.r_[1.0, -np.linalg.lstsq(X, e1[p:], rcond=None)[0]]
+    ew = np.convolve(e, a)[p:N]
+    Bw = np.column_stack([np.convolve(B[:, j], a)[p:N] for j in range(B.shape[1])])
+    cw = np.linalg.lstsq(Bw, ew, rcond=None)[0]
+    s0, s1 = float(ew @ ew), float((ew - Bw @ cw) @ (ew - Bw @ cw))
+    if s0 <= 0 or s1 <= 0:
+        return 0.0, 1.0
+    stat = float(ew.size * np.log(s0 / s1))
+    return stat, float(scipy.stats.chi2.sf(stat, B.shape[1]))
+
+
 def validate(residual, u, *, lags: int | None = None, alpha: float = DEFAULT_ALPHA,
              delay_at_grid_end: bool = False, method: str | None = None,
-             scale: float | None = None) -> Validation:
+             scale: float | None = None, rest_basis=None) -> Validation:
     """Residual tests of a model (module docstring).
 
     Parameters
@@ -215,6 +251,9 @@ def validate(residual, u, *, lags: int | None = None, alpha: float = DEFAULT_ALP
     scale : float or None
         Size of the output (its standard deviation): residuals below 1e-6 of it are an exact
         fit of a noise-free record, whose round-off is not tested.
+    rest_basis : array (N, q) or None
+        Signals the model leaves out (an offset, initial-state responses) for the at-rest
+        test; None: not tested.
 
     Returns
     -------
@@ -247,19 +286,27 @@ def validate(residual, u, *, lags: int | None = None, alpha: float = DEFAULT_ALP
         p = float(scipy.stats.chi2.sf(s, K + 1))
         if p <= p_worst:
             s_worst, p_worst = s, p
+    rest_s, rest_p = (0.0, 1.0) if rest_basis is None else _rest_test(e, np.asarray(rest_basis, float).reshape(N, -1))
     notes = []
+    if rest_p < alpha:
+        notes.append(f"the record holds an offset or a start away from rest that the model does not explain "
+                     f"(p = {rest_p:.2g}): subtract the operating point, or estimate it with offset='constant' "
+                     "(or 'trend') and initial_state=True")
     if p_worst < alpha:
         notes.append(f"residuals correlated with the input (p = {p_worst:.2g}): part of the response is not "
                      "modelled (structure, delay or an offset); try another structure or delay range")
     if delay_at_grid_end:
         notes.append("the delay sits at the end of the searched grid: widen max_delay_s")
-    if qp < alpha:
+    if qp < alpha and method == "rivcbj":
+        notes.append(f"the innovations are still coloured (Ljung-Box p = {qp:.2g}): the noise model is too "
+                     "small for this record; give larger orders, noise=(p, q)")
+    elif qp < alpha:
         nm = f" of {method!r}" if method else ""
         notes.append(f"residuals are coloured (Ljung-Box p = {qp:.2g}): the standard errors{nm} assume white "
                      "noise and are then too small, and a searched delay is less certain than they say; "
-                     "calibrated errors need an estimator with a noise model (refined IV with a Box-Jenkins "
-                     "noise model, CONTSID's rivcbj), which tuken does not have yet")
+                     "for calibrated errors use the estimator with a noise model, method='rivcbj' (refined "
+                     "IV with a Box-Jenkins noise model)")
     v = Validation(K, float(alpha), ree, np.array(ccf), q, qp, s_worst, p_worst, bool(delay_at_grid_end),
-                   tuple(notes))
+                   tuple(notes), rest_s, rest_p)
     object.__setattr__(v, "_n", N)
     return v
