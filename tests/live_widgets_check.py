@@ -21,6 +21,12 @@ What it does (run by ``.ci/run``; about a minute):
    outputs were not kept in the file, or if the notebook's execution key changed;
 6. stops the server (by its PID) and the browser, whatever happened.
 
+``--controls [NOTEBOOK ...]`` runs the controls check instead: each widget notebook (Chapters 4, 5
+and 6.2; default all three) run whole (Run All) in JupyterLab, every control of its widget moved
+once, each move waited for until the figure is redrawn; it fails on a widget error, a traceback,
+a control that does not answer, or a Chapter 4 or 5 median latency above 1 s (times the load per
+core on a busy machine), and prints the latency of every control.
+
 ``--reading [NOTEBOOK ...]`` runs the reading check instead: every notebook with inline numbers
 or MyST directives (default: all such notebooks), as an executed copy (outputs and evaluated inline
 expressions of its current execution, ``tests/nbcache.py``), opened in JupyterLab with
@@ -335,6 +341,180 @@ def check(notebook: str, moves: int, max_latency: float, keep_open: bool = False
     return 0
 
 
+# ------------------------------------------------------------------ every control of every widget
+
+#: the notebooks with widgets: the call that draws the widget, and the bound of the median update
+#: latency on a quiet machine (None: measured and reported, not bounded; the Chapter 6 cycle
+#: widget runs a test cycle per setting)
+WIDGET_NOTEBOOKS = {"ch4_noise.ipynb": ("noise_widget(", 0.3),
+                    "ch5_rounding_explorer.ipynb": ("design_widget(", 0.3),
+                    "ch6_2_adaptive_comparison.ipynb": ("cycle_widget(", None)}
+
+CONTROLS = """
+// every control of the first interactive widget of the open notebook: [[kind, label, state]..], figure key
+const box = window.jupyterapp.shell.currentWidget.node.querySelector('.widget-interact');
+if (!box) return null;
+const img = box.querySelector('.widget-output img, .jp-OutputArea img');
+const key = img ? img.src.length + ':' + img.src.slice(-64) : null;
+const out = [];
+box.querySelectorAll('.widget-slider, .widget-hslider').forEach(s => {
+  const lab = s.querySelector('.widget-label'); const r = s.querySelector('.widget-readout');
+  out.push(['slider', lab ? lab.textContent.trim() : '?', r ? r.textContent.trim() : '']); });
+box.querySelectorAll('.widget-dropdown').forEach(s => {
+  const lab = s.querySelector('.widget-label'); const sel = s.querySelector('select');
+  out.push(['dropdown', lab ? lab.textContent.trim() : '?', sel ? String(sel.selectedIndex) : '']); });
+box.querySelectorAll('.widget-checkbox').forEach(s => {
+  const inp = s.querySelector('input[type=checkbox]');
+  const lab = s.querySelector('.widget-label-basic') || s.querySelector('label');
+  out.push(['checkbox', lab ? lab.textContent.trim() : '?', inp ? String(inp.checked) : '']); });
+box.querySelectorAll('.widget-toggle-buttons').forEach(s => {
+  const lab = s.querySelector('.widget-label');
+  const act = s.querySelector('button.mod-active');
+  out.push(['toggle', lab ? lab.textContent.trim() : '?', act ? act.textContent.trim() : '']); });
+return [out, key, document.querySelectorAll('.widget-interact').length];
+"""
+
+CONTROL_ELEMENT = """
+// the element to act on for control arguments[0] (kind) labelled arguments[1]
+const box = window.jupyterapp.shell.currentWidget.node.querySelector('.widget-interact');
+const sel = {slider: '.widget-slider, .widget-hslider', dropdown: '.widget-dropdown',
+             checkbox: '.widget-checkbox', toggle: '.widget-toggle-buttons'}[arguments[0]];
+for (const s of box.querySelectorAll(sel)) {
+  const lab = arguments[0] === 'checkbox' ? (s.querySelector('.widget-label-basic') || s.querySelector('label'))
+                                          : s.querySelector('.widget-label');
+  if ((lab ? lab.textContent.trim() : '?') !== arguments[1]) continue;
+  s.scrollIntoView({block: 'center'});
+  if (arguments[0] === 'slider') return s.querySelector('.noUi-handle, input[type=range]');
+  if (arguments[0] === 'dropdown') return s.querySelector('select');
+  if (arguments[0] === 'checkbox') return s.querySelector('input[type=checkbox]');
+  return Array.from(s.querySelectorAll('button')).find(b => !b.classList.contains('mod-active'));
+}
+return null;
+"""
+
+
+def _open(drv, port: int, token: str, notebook: str) -> None:
+    # ?reset: a fresh workspace, so that only this notebook is open
+    drv.get(f"http://127.0.0.1:{port}/lab/tree/{notebook}?token={token}&reset")
+    _wait(lambda: drv.execute_script(
+        "return window.jupyterapp && document.querySelector('.jp-Notebook .jp-Cell')"), 120, "the notebook to open")
+    _wait(lambda: drv.execute_script(
+        "const w = window.jupyterapp.shell.currentWidget; return w && w.sessionContext"
+        " && w.sessionContext.session && w.sessionContext.session.kernel"
+        " && w.sessionContext.session.kernel.connectionStatus === 'connected'"), 120, "the kernel")
+
+
+def _move(drv, kind: str, label: str) -> None:
+    from selenium.webdriver.common.keys import Keys
+    from selenium.webdriver.support.ui import Select
+    el = drv.execute_script(CONTROL_ELEMENT, kind, label)
+    if el is None:
+        raise RuntimeError(f"control {label!r} ({kind}) not found")
+    if kind == "slider":
+        el.send_keys(Keys.ARROW_RIGHT)
+    elif kind == "dropdown":
+        sel = Select(el)
+        sel.select_by_index((sel.options.index(sel.first_selected_option) + 1) % len(sel.options))
+    else:
+        el.click()
+
+
+def controls_check(notebooks: list[str], max_latency: float, quiet_latency: float) -> int:
+    """Run each widget notebook (Run All) in JupyterLab and move every control of its widget
+    once, waiting for the new figure: no widget error, no traceback, every control answers (its
+    state changes and the figure is redrawn), and the median update latency (control moved to
+    new figure) of a bounded notebook is at most ``max_latency`` (1 s), times the load per core
+    on a busy machine.  The quiet-machine target (``quiet_latency``, 0.3 s) is reported beside
+    it, met or missed, not enforced: the Chapter 4 and 5 widgets do not meet it yet (median
+    0.54 s and 0.44 s measured here).  Prints the latency table: median and maximum per
+    notebook, and every control's time."""
+    work = Path(tempfile.mkdtemp(prefix="tuken-controls-"))
+    shutil.copytree(ROOT / "notebooks", work / "notebooks", ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+    port, token = _free_port(), secrets.token_hex(16)
+    log = open(work / "jupyterlab.log", "w")
+    lab = drv = None
+    problems: list[str] = []
+    table = []
+    try:
+        lab = start_lab(work / "notebooks", port, token, log)
+        drv = browser()
+        for nb in notebooks:
+            marker, bound_quiet = WIDGET_NOTEBOOKS[nb]
+            _open(drv, port, token, nb)
+            t0 = time.monotonic()
+            drv.execute_script("window.jupyterapp.commands.execute('notebook:run-all-cells')")
+            found = _wait(lambda: (lambda r: r if r and r[0] and r[1] else None)(drv.execute_script(CONTROLS)),
+                          900, f"the widget of {nb} and its figure", poll=0.5)
+            # wait for Run All to finish: no cell still running ([*])
+            _wait(lambda: not drv.execute_script(
+                "return Array.from(document.querySelectorAll('.jp-InputPrompt')).some(e => e.innerText.includes('*'))"),
+                900, f"Run All of {nb} to finish", poll=0.5)
+            print(f"live: {nb}: Run All done in {time.monotonic() - t0:.1f} s; widget controls: "
+                  + ", ".join(f"{k} {lab!r}" for k, lab, _ in found[0]))
+            lat = []
+            for kind, label, state in found[0]:
+                key = drv.execute_script(CONTROLS)[1]
+                t = time.monotonic()
+                _move(drv, kind, label)
+                try:
+                    new = _wait(lambda: (lambda r: r if r and r[1] and r[1] != key else None)(
+                        drv.execute_script(CONTROLS)), 180, f"the figure to change after moving {label!r}", poll=0.01)
+                except TimeoutError as exc:
+                    problems.append(f"{nb}: {exc}")
+                    continue
+                dt = time.monotonic() - t
+                lat.append(dt)
+                after = {lab_: st for _, lab_, st in new[0]}
+                if after.get(label) == state:
+                    problems.append(f"{nb}: moving {label!r} left its state at {state!r}")
+                table.append((nb, label, kind, dt))
+            errs = drv.execute_script(PAGE_ERRORS)
+            if errs:
+                problems.append(f"{nb}: the page shows errors: {errs}")
+            if lat:
+                med = statistics.median(lat)
+                load = os.getloadavg()[0] / (os.cpu_count() or 1)
+                if bound_quiet is None:
+                    verdict = "reported (no bound)"
+                else:
+                    bound = max_latency * max(load, 1.0)
+                    target = quiet_latency if load <= 1.0 else None
+                    verdict = (f"bound {bound:.2f} s (load per core {load:.1f}); quiet target {quiet_latency} s "
+                               + ("met" if target and med <= target else "MISSED" if target else
+                                  "not judged (machine busy)"))
+                    if med > bound:
+                        problems.append(f"{nb}: median update latency {med:.3f} s > {bound:.2f} s")
+                print(f"live: {nb}: {len(lat)} controls, update latency median {med:.3f} s, max {max(lat):.3f} s; "
+                      f"{verdict}")
+            # stop the kernel, so that the next notebook has the machine to itself
+            drv.execute_script("window.jupyterapp.shell.currentWidget.sessionContext.shutdown()")
+            time.sleep(1.0)
+    except Exception as exc:  # report, then clean up
+        problems.append(f"{type(exc).__name__}: {exc}")
+        if drv is not None:
+            try:
+                drv.save_screenshot(str(work / "controls_failure.png"))
+            except Exception:
+                pass
+    finally:
+        if drv is not None:
+            drv.quit()
+        stop(lab)
+        log.close()
+    print("live: latency per control (control moved -> new figure, in JupyterLab):")
+    for nb, label, kind, dt in table:
+        print(f"live:   {nb:34s} {label:22s} {kind:9s} {dt:6.3f} s")
+    for p in problems:
+        print(f"FAIL {p}")
+    if problems:
+        print(f"live: JupyterLab log kept in {work / 'jupyterlab.log'}")
+        return 1
+    shutil.rmtree(work, ignore_errors=True)
+    print(f"live: controls ok ({len(notebooks)} notebooks: every control moved once, each redrew its figure, "
+          "no widget error)")
+    return 0
+
+
 # ------------------------------------------------------------------ the reading check (MyST)
 
 #: raw MyST that must not show in a rendered markdown cell
@@ -502,7 +682,12 @@ def main(argv=None) -> int:
                     help="the reading check instead: open these notebooks (default: every notebook "
                          "with inline expressions or directives) as executed copies and check the "
                          "rendered MyST")
+    ap.add_argument("--controls", nargs="*", metavar="NOTEBOOK",
+                    help="the controls check instead: Run All of these widget notebooks (default: all "
+                         f"three, {', '.join(WIDGET_NOTEBOOKS)}) and every control moved once")
     a = ap.parse_args(argv)
+    if a.controls is not None:
+        return controls_check(a.controls or list(WIDGET_NOTEBOOKS), a.max_latency, a.quiet_latency)
     if a.reading is not None:
         return reading_check(a.reading or myst_notebooks())
     return check(a.notebook, a.moves, a.max_latency, a.keep_open, a.run_all, a.quiet_latency)
