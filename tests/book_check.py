@@ -22,8 +22,11 @@ loaded and MathJax has typeset the page, and fails when a page
   before the next drawing cell, by a paragraph that starts ``Figure N``/``Fig N`` or
   ``Static stand-in N`` (images inside collapsed solutions are exempt).
 
-It prints, per page, the page height in px at both widths and the number of elements wider than
-the column (``--measure-only`` reports without failing).
+It prints, per page, the page height in px at both widths, the number of elements wider than
+the column, and how far down (px at 1280 px) the first result is (a figure, a table or a
+printed output, outside closed dropdowns; "-" for prose pages).  That last number is reported,
+not checked: the target of a first result within 1,200 px is not met by every page yet
+(``--measure-only`` reports everything without failing).
 
 Screenshots are written to ``_build/screenshots/``.  Usage: ``python tests/book_check.py [_build/html]``.
 """
@@ -83,7 +86,13 @@ full.querySelectorAll('script, style, mjx-assistive-mml').forEach(function (e) {
 // everything a reader can open: closed dropdowns and collapsed inputs included (textContent)
 var notes = full.cloneNode(true);
 notes.querySelectorAll('mjx-container, .MathJax').forEach(function (e) { e.remove(); });
-return {broken: bad, text: clone.innerText || clone.textContent,
+// the first result a reader meets: a figure, a table or a cell's printed output, from the top
+var first = null;
+art.querySelectorAll('.cell_output img, .cell_output table, .cell_output pre, table, figure img').forEach(function (e) {
+  if (first !== null || e.closest('details') || e.getBoundingClientRect().height === 0) return;
+  first = Math.round(e.getBoundingClientRect().top + window.scrollY);
+});
+return {broken: bad, text: clone.innerText || clone.textContent, first: first,
   full: full.innerText || full.textContent, notes: notes.textContent, wide: wide, nocap: nocap,
   height: document.documentElement.scrollHeight,
   pagewide: document.documentElement.scrollWidth > window.innerWidth + 1};
@@ -214,7 +223,7 @@ def check_page(driver, page: Path, shots: Path, html_dir: Path) -> list[str]:
         problems.append("the page did not finish loading (probe missing)")
         return problems
     name = page.relative_to(html_dir).with_suffix("").as_posix()
-    MEASURES[name] = (data["height"], len(data["wide"]), phone["height"], len(phone["wide"]))
+    MEASURES[name] = (data["height"], len(data["wide"]), phone["height"], len(phone["wide"]), data.get("first"))
     visible = data["text"]
     for label, d in (("1280 px", data), ("420 px", phone)):
         if d["wide"]:
@@ -274,9 +283,9 @@ def main(argv=None) -> int:
             failed += bool(problems)
     finally:
         driver.quit()
-    print("page height [px] and elements wider than the column, at 1280 px | 420 px:")
-    for name, (h, w, hp, wp) in MEASURES.items():
-        print(f"  {name:45s} {h:8d} {w:4d} | {hp:8d} {wp:4d}")
+    print("page height [px] and elements wider than the column, at 1280 px | 420 px; top of the first result at 1280 px:")
+    for name, (h, w, hp, wp, first) in MEASURES.items():
+        print(f"  {name:45s} {h:8d} {w:4d} | {hp:8d} {wp:4d} | {'-' if first is None else first:>6}")
     print(f"book_check: {len(pages) - failed} pages ok, {failed} with problems; screenshots in {shots}")
     return 0 if measure_only else (1 if failed else 0)
 
