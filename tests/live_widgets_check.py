@@ -117,6 +117,28 @@ def browser():
     return webdriver.Chrome(service=Service(driver), options=opts)
 
 
+def _failure(exc, drv, shot: Path, state_script: str | None = None) -> list[str]:
+    """The problems to report for an exception of a check: the exception, the page state (if
+    ``state_script`` is given), and a screenshot written to ``shot``."""
+    out = [f"{type(exc).__name__}: {exc}"]
+    if drv is not None:
+        try:
+            if state_script:
+                out.append("page state: " + str(drv.execute_script(state_script)))
+            drv.save_screenshot(str(shot))
+        except Exception:
+            pass
+    return out
+
+
+def _shutdown(drv, lab, log) -> None:
+    """Close the browser, stop JupyterLab and close its log, whatever happened."""
+    if drv is not None:
+        drv.quit()
+    stop(lab)
+    log.close()
+
+
 def _wait(fn, timeout: float, what: str, poll: float = 0.02):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
@@ -316,18 +338,9 @@ def check(notebook: str, moves: int, max_latency: float, keep_open: bool = False
         if keep_open:
             input("browser open; press Enter to stop ")
     except Exception as exc:  # report, then clean up
-        problems.append(f"{type(exc).__name__}: {exc}")
-        if drv is not None:
-            try:
-                problems.append("page state: " + str(drv.execute_script(DEBUG)))
-                drv.save_screenshot(str(work / "live_failure.png"))
-            except Exception:
-                pass
+        problems += _failure(exc, drv, work / "live_failure.png", DEBUG)
     finally:
-        if drv is not None:
-            drv.quit()
-        stop(lab)
-        log.close()
+        _shutdown(drv, lab, log)
     if latencies:
         print(f"live: design explorer update latency median {statistics.median(latencies):.3f} s,"
               f" max {max(latencies):.3f} s over {len(latencies)} moves")
@@ -490,17 +503,9 @@ def controls_check(notebooks: list[str], max_latency: float, quiet_latency: floa
             drv.execute_script("window.jupyterapp.shell.currentWidget.sessionContext.shutdown()")
             time.sleep(1.0)
     except Exception as exc:  # report, then clean up
-        problems.append(f"{type(exc).__name__}: {exc}")
-        if drv is not None:
-            try:
-                drv.save_screenshot(str(work / "controls_failure.png"))
-            except Exception:
-                pass
+        problems += _failure(exc, drv, work / "controls_failure.png")
     finally:
-        if drv is not None:
-            drv.quit()
-        stop(lab)
-        log.close()
+        _shutdown(drv, lab, log)
     print("live: latency per control (control moved -> new figure, in JupyterLab):")
     for nb, label, kind, dt in table:
         print(f"live:   {nb:34s} {label:22s} {kind:9s} {dt:6.3f} s")
@@ -630,18 +635,10 @@ def reading_check(notebooks: list[str]) -> int:
             print(f"live: {name}: {page['rendered']} markdown cells rendered, "
                   f"{len(expected[name])} inline numbers, raw MyST {len(raw)}, "
                   f"visible helper cells {len(page['visibleHelpers'])}")
-    except Exception as exc:
-        problems.append(f"{type(exc).__name__}: {exc}")
-        if drv is not None:
-            try:
-                drv.save_screenshot(str(work / "read_failure.png"))
-            except Exception:
-                pass
+    except Exception as exc:  # report, then clean up
+        problems += _failure(exc, drv, work / "read_failure.png")
     finally:
-        if drv is not None:
-            drv.quit()
-        stop(lab)
-        log.close()
+        _shutdown(drv, lab, log)
     for p in problems:
         print(f"FAIL {p}")
     if problems:
