@@ -103,7 +103,10 @@ class Identification(ModelView):
 
     @property
     def model(self):
-        """Preset number 1-6 when the structure is one of the dissertation's, else (n, m)."""
+        """Preset number 1-6 when the structure is one of the dissertation's, else (n, m) (or
+        (n, (m_1, .., m_r)) with a numerator order per input)."""
+        if np.ndim(self.structure[1]):
+            return self.structure
         return structure_of(*self.structure)
 
     def simulate(self, u=None) -> np.ndarray:
@@ -445,6 +448,10 @@ def _measures(y, sse, theta, P, n_delay, ewin=None):
     if ewin is not None:
         y = y[ewin]
     N = y.size
+    # the fixed zeros of a per-input numerator order (zero, with zero variance) are no parameters
+    fixed = (theta == 0) & (np.diag(P) == 0)
+    if fixed.any():
+        theta, P = theta[~fixed], P[np.ix_(~fixed, ~fixed)]
     p = theta.size + n_delay
     yc = y - np.mean(y)
     syy = float(yc @ yc)

@@ -12,7 +12,11 @@ search over orders, a fixed or searched input delay, and three estimators:
     the continuous plant and a discrete ARMA model of the noise (orders ``noise=(p, q)``, or
     chosen by BIC), whose prefilter whitens the equation error, so that the standard errors
     hold under coloured noise (SRIVC's assume white noise).  A searched delay is chosen by the
-    innovations' likelihood over the whole delay grid.
+    innovations' SSE, scanned over the delay grid (at most 40 delays, a few warm-started
+    iterations each) and then refined.  Its criteria (AIC, AICc, BIC) are those of the
+    innovations, with the noise parameters counted; so are those of the offset and
+    initial-state options, with their parameters counted (``criterion="sse"`` keeps the output
+    error's SSE).
 ``"pmf"``
     Poisson-moment-functional least squares: exact ZOH Poisson filters for the input,
     first-order-hold filters for the output, batch least squares (Appendix A regressions,
@@ -27,6 +31,8 @@ from ``u`` and ``y`` first (``y[0]`` and ``u[0]`` of a step test are usually tha
 let ``identify`` estimate what is left: ``offset="constant"`` (or ``"trend"``) a constant output
 offset (and a linear drift), ``initial_state=True`` the free response of an initial state
 (``"srivc"`` and ``"rivcbj"``; :mod:`tuken.ident.rivc` shows how they enter the IV equation).
+The initial state is that of the rational part: an input history still inside the delay at
+t = 0 (a delayed plant that was not at rest) is not modelled.
 Without them, the residual tests check that nothing of the kind is left (below).
 
 Poisson filter pole (``lam=None``)
@@ -50,7 +56,9 @@ Delay (``delay_s="search"``)
 Delay uncertainty
     A searched delay carries ``.delay_interval``, its 95 % profile-likelihood interval: the
     delays d at which N ln(SSE(d)/SSE(d_hat)) <= 3.84 (chi^2(1)), the model re-fitted at every d,
-    SSE that of the innovations for ``"rivcbj"`` (:func:`delay_interval`).  Its half-width over
+    SSE that of the innovations for ``"rivcbj"`` (:func:`delay_interval`); for SRIVC and PMF it
+    is the Gaussian likelihood of white output errors, so it is as trustworthy as their
+    residuals are white.  Its half-width over
     1.96 is ``.delay_se``.  With several inputs, one delay per input is searched by coordinate
     descent, each with its interval.
 
@@ -210,7 +218,9 @@ def _fit_structure(U, y, h, nm, method, delay_mode, delays, lam, max_iter, rules
             P = res.P
             keep(res)
             start = (den, num, extra.get("nuisance"))
-        elif not np.isfinite(sse):
+        elif not np.isfinite(sse) or method == "rivcbj" or nuis:
+            # no RIVC fit to keep: the PMF start has no noise model, offset or initial state, and
+            # its criteria would not compare with those of the structures that have them
             return None
         cur = extra.get("objective", sse)
         if search and method == "rivcbj" and len(grid) > 1:
@@ -367,20 +377,22 @@ def _fit_miso_search(U, y, h, nm, method, delays, lam, max_iter, opts):
             if r is not None and obj(r) <= obj(cur):
                 cur, dl = r, t
         n_err = y.size
-        intervals = []
-        for k in range(r_in):
-            def g(x, k=k):
-                t = dl.copy()
-                t[k] = x
-                return warm(t)
-            intervals.append(delay_interval(g, float(dl[k]), 0.0, top, n_err, h))
-        intervals = tuple(intervals)
+
+        def intervals():
+            """The delays' profile intervals, one per input (computed for the selected model only)."""
+            out = []
+            for k in range(r_in):
+                def g(x, k=k):
+                    t = dl.copy()
+                    t[k] = x
+                    return warm(t)
+                out.append(delay_interval(g, float(dl[k]), 0.0, top, n_err, h))
+            return tuple(out)
     p_all = cur["n_params"] + r_in
     cur["aicc"], cur["bic"] = _info_criteria(y.size, cur["objective"], p_all)
     cur["aic"] = float(y.size * np.log(max(cur["objective"], 1e-300) / y.size) + 2 * p_all)
     cur["n_params"] = p_all
-    cur["profile"] = None
-    cur["delay_interval"] = intervals
+    cur["profile"] = intervals                      # a function of no argument, or None
     return cur
 
 
@@ -547,6 +559,9 @@ def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=No
             ok = False
         if not ok:
             raise ValueError(f"noise must be 'auto' or (p, q), integers in 0..10, got {noise!r}")
+        if sum(pq) >= y.size // 4:
+            raise ValueError(f"noise = {noise!r}: an ARMA model of {sum(pq)} parameters needs more than "
+                             f"{4 * sum(pq)} samples, the record has {y.size}")
         noise = pq
     if criterion not in CRITERIA:
         raise ValueError(f"criterion must be one of {CRITERIA}, got {criterion!r}")
@@ -628,14 +643,17 @@ def identify(u, y, h: float, structure=(2, 0), method: str = "srivc", delay_s=No
                                  "(pure noise, or a set-up that cannot fit the record, e.g. a fixed lam far "
                                  "from the plant's bandwidth)")
     object.__setattr__(best, "candidates", tuple(fits))
-    if mode == "search" and profiles.get(id(best)) is not None:
-        n_err = y.size
-        object.__setattr__(best, "delay_interval",
-                           delay_interval(profiles[id(best)], float(best.delay_s), 0.0, float(delays[-1]), n_err, h))
+    prof = profiles.get(id(best))
+    if mode == "search" and prof is not None:
+        iv = prof() if U.shape[1] > 1 else delay_interval(prof, float(best.delay_s), 0.0, float(delays[-1]), y.size, h)
+        object.__setattr__(best, "delay_interval", iv)
     at_end = (mode == "search" and delays[-1] > 0
               and bool(np.any(np.asarray(best.delay_s, float) >= delays[-1] - 0.5 * h)))
-    # what the model does not explain but an offset or an initial state would
+    # what the model does not explain but an offset or an initial state would (through the noise
+    # model's whitening filter, as it appears in the innovations)
     _, rest = nuisance_basis(best.den, h, y.size, None if offset else "constant", not initial_state)
+    if best.noise is not None and rest.shape[1]:
+        rest = np.column_stack([best.noise.whiten(c) for c in rest.T])
     val = validate(best.innovations(), U, delay_at_grid_end=at_end, method=method, scale=float(np.std(y)),
                    rest_basis=rest if rest.shape[1] else None)
     object.__setattr__(best, "validation", val)

@@ -55,14 +55,15 @@ OFFSETS = (None, "constant", "trend")
 
 
 def _unit_circle(p):
-    """Monic polynomial in q^-1 with every root reflected to inside the unit circle."""
+    """Monic polynomial in q^-1 with every root on or outside the unit circle moved inside: a
+    root r becomes 0.99 / conj(r) (reflected, and kept off the circle itself)."""
     p = np.asarray(p, float)
     if p.size < 2:
         return p
     r = np.roots(p)
     if np.all(np.abs(r) < 1.0):
         return p
-    r = np.where(np.abs(r) >= 1.0, 0.99 / np.conj(r) * np.abs(r) / np.maximum(np.abs(r), 1e-300), r)
+    r = np.where(np.abs(r) >= 1.0, 0.99 / np.conj(r), r)
     return np.real(np.poly(r))
 
 
@@ -336,7 +337,8 @@ def rivc(u, y, model, h: float, den0, num0, delay_s=0.0, *, noise="auto", offset
     nuisance0 : dict, optional
         Initial nuisance values (default zero).
     warmup : bool
-        With a noise model, run SRIVC iterations first until they settle (at most 10); False
+        With a noise model, run SRIVC iterations first until they settle (at most 10, and at
+        most half of ``max_iter``); False
         for a start that is already a converged fit (a nearby delay, say).
 
     Returns
@@ -424,7 +426,9 @@ def rivc(u, y, model, h: float, den0, num0, delay_s=0.0, *, noise="auto", offset
                     fixed = nmodel.order
                 e_cur = nmodel.whiten(xi)[ewin]
                 obj_cur = float(e_cur @ e_cur)
-                if np.isfinite(obj_cur) and (best is None or obj_cur < best[0]) and np.all(np.roots(den).real < 0):
+                # an iterate is a candidate once its covariance came from a Box-Jenkins prefilter
+                if (n_bj >= 2 and np.isfinite(obj_cur) and (best is None or obj_cur < best[0])
+                        and np.all(np.roots(den).real < 0)):
                     best = (obj_cur, den, num, nuis, P, nmodel)
                 filt = nmodel.whiten
             sp = [np.r_[1.0, np.zeros(i)] for i in range(n + 1)]
@@ -471,7 +475,7 @@ def rivc(u, y, model, h: float, den0, num0, delay_s=0.0, *, noise="auto", offset
             den, num, nuis = new_den, new_num, new_nuis
             if not bj:
                 n_warm += 1
-                if rel < 1e-4 or in_se < 0.1 or n_warm >= 10:
+                if rel < 1e-4 or in_se < 0.1 or n_warm >= min(10, max_iter // 2):
                     bj = True
                 continue
             if (rel < tol or in_se < se_tol) and (noise != "auto" or fixed is not None):
