@@ -9,8 +9,9 @@ What it does (run by ``.ci/run``; about a minute):
    and checks that, before anything runs, no "Error displaying widget" shows;
 3. runs the design explorer's cell (``--run-all``: every cell, as *Run All* does; the book
    build executes the whole notebook anyway), waits for the explorer, moves its ``observer a_o`` slider with
-   the keyboard several times and, after each move, waits until the figure below the
-   slider is a different image; reports the update latency (key press to new image);
+   the keyboard several times (one warm-up move, then seven counted) and, after each move, waits
+   until the figure below the slider is a different image; reports the update latency (key press
+   to new image);
 4. fails when the figure does not change, when a widget error or a Python traceback shows
    in the page, or when the median latency exceeds its bound: ``--quiet-latency`` (0.3 s) on a
    quiet machine (load average at most one per core), ``--max-latency`` (1.0 s) times the load
@@ -304,18 +305,24 @@ def check(notebook: str, moves: int, max_latency: float, keep_open: bool = False
         print(f"live: design explorer drawn {time.monotonic() - t1:.1f} s after "
               + ("Run All" if run_all else "running its cell"))
         handle, img, readout = found
-        for i in range(moves):
+        # the first move is a warm-up (the first redraw after the explorer is drawn fills the
+        # figure's caches): it must answer like the others but is not counted in the median
+        warm = None
+        for i in range(moves + 1):
             handle = drv.execute_script(FIND_SLIDER, SLIDER, True)[0]
             t = time.monotonic()
             handle.send_keys(Keys.ARROW_RIGHT)
             new = _wait(lambda: (lambda r: r if r and r[1] and r[1] != img else None)(
                 drv.execute_script(FIND_SLIDER, SLIDER)), 30,
                 f"the figure to change after slider move {i + 1}", poll=0.01)
-            latencies.append(time.monotonic() - t)
+            if i == 0:
+                warm = time.monotonic() - t
+            else:
+                latencies.append(time.monotonic() - t)
             if new[2] == readout:
                 problems.append(f"move {i + 1}: the slider readout stayed at {readout}")
             img, readout = new[1], new[2]
-        print(f"live: a_o readout now {readout}; latencies "
+        print(f"live: a_o readout now {readout}; warm-up move {warm:.3f} s, then latencies "
               + ", ".join(f"{x:.3f}" for x in latencies) + " s")
         errs = drv.execute_script(PAGE_ERRORS)
         if errs:
@@ -667,7 +674,7 @@ def myst_notebooks() -> list[str]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--notebook", default="ch5_rounding_explorer.ipynb")
-    ap.add_argument("--moves", type=int, default=5)
+    ap.add_argument("--moves", type=int, default=7, help="slider moves counted (after one warm-up move)")
     ap.add_argument("--max-latency", type=float, default=1.0,
                     help="bound of the median latency under load, per unit of load per core (s)")
     ap.add_argument("--quiet-latency", type=float, default=0.3,
