@@ -1,7 +1,7 @@
 """Kernel-side update latency of the book's widgets (one control change = one callback + one PNG).
 
-Targets on a quiet machine (issue 15): the Chapter 5 design explorer <= 0.3 s per update, the
-Chapter 4 noise explorer and the Chapter 6 cycle widget <= 1 s.  Every control of every widget
+Targets on a quiet machine: the Chapter 5 design explorer and the Chapter 4 noise explorer <= 0.3 s
+per update (issue 25), the Chapter 6 cycle widget <= 0.5 s per new setting (issue 26).  Every control of every widget
 is moved; each line gives the median and the maximum of the wall time and of the CPU time of
 the process (``time.process_time``: with ``OPENBLAS_NUM_THREADS=1`` it is what the wall time
 would be on a quiet machine, and it does not grow with the load of a shared one).  A move to a
@@ -87,20 +87,20 @@ def main() -> int:
            [a + b for a, b in zip(moves(w, "integrator", [False, True]), moves(w, "cancel zeros", [True, False]))])
     report("ch5 plant changes", 0.3, moves(w, "plant", list(PLANTS)[1:] + list(PLANTS)[:1]))
     w = noise_widget()
-    report("ch4 NSR moves, new (N 500, 3 seeds)", 1.0, moves(w, "NSR [%]", [5.0, 10.0, 15.0, 20.0]))
-    report("ch4 NSR moves, seen", 1.0, moves(w, "NSR [%]", [5.0, 10.0, 15.0, 20.0]))
-    report("ch4 record length moves, new (N 1000..4000)", 1.0,
+    report("ch4 NSR moves, new (N 500, 3 seeds)", 0.3, moves(w, "NSR [%]", [5.0, 10.0, 15.0, 20.0]))
+    report("ch4 NSR moves, seen", 0.3, moves(w, "NSR [%]", [5.0, 10.0, 15.0, 20.0]))
+    report("ch4 record length moves, new (N 1000..4000)", 0.3,
            moves(w, "record length N", [1000, 2000, 3000, 4000]))
-    report("ch4 seeds moves, new (3 -> 4 -> 5 at N 4000)", 1.0, moves(w, "seeds", [4, 5]))
-    report("ch4 seeds moves, seen", 1.0, moves(w, "seeds", [3, 4, 5]))
+    report("ch4 seeds moves, new (3 -> 4 -> 5 at N 4000)", 0.3, moves(w, "seeds", [4, 5]))
+    report("ch4 seeds moves, seen", 0.3, moves(w, "seeds", [3, 4, 5]))
     w = cycle_widget()
     for strategy in ("one-shot", "gain-scheduling", "adaptive", "fixed", "one-shot-cancel"):
-        report(f"ch6 strategy {strategy}, new (200 s)", 1.0, moves(w, "strategy", [strategy]))
-    report("ch6 seed moves, new (one-shot-cancel, 200 s)", 1.0, moves(w, "seed", [1, 2]))
+        report(f"ch6 strategy {strategy}, new (200 s)", 0.5, moves(w, "strategy", [strategy]))
+    report("ch6 seed moves, new (one-shot-cancel, 200 s)", 0.5, moves(w, "seed", [1, 2]))
     controls(w)["strategy"].value = "one-shot"
-    report("ch6 cycle length moves, new (one-shot, seed 2)", 1.0, moves(w, "cycle length [s]", [120, 300]))
-    report("ch6 prefilter toggles, new (one-shot, 300 s)", 1.0, moves(w, "prefilter rad/s", [6.5]))
-    report("ch6 moves back to settings seen", 1.0, moves(w, "prefilter rad/s", [1.45, 6.5, 1.45]))
+    report("ch6 cycle length moves, new (one-shot, seed 2)", 0.5, moves(w, "cycle length [s]", [120, 300]))
+    report("ch6 prefilter toggles, new (one-shot, 300 s)", 0.5, moves(w, "prefilter rad/s", [6.5]))
+    report("ch6 moves back to settings seen", 0.5, moves(w, "prefilter rad/s", [1.45, 6.5, 1.45]))
     print("load average:", os.getloadavg())
     missed = [(label, target, med) for label, target, med in RESULTS if med > target]
     for label, target, med in missed:

@@ -24,9 +24,11 @@ What it does (run by ``.ci/run``; about a minute):
 
 ``--controls [NOTEBOOK ...]`` runs the controls check instead: each widget notebook (Chapters 4, 5
 and 6.2; default all three) run whole (Run All) in JupyterLab, every control of its widget moved
-once, each move waited for until the figure is redrawn; it fails on a widget error, a traceback,
-a control that does not answer, or a Chapter 4 or 5 median latency above 1 s (times the load per
-core on a busy machine), and prints the latency of every control.
+once, each move waited for until the figure is redrawn, then every other page of Chapters 4, 5, 6.1
+and 6.2 run whole; it fails on an error output, a widget error, a traceback, a control that does
+not answer, or a Chapter 4 or 5 median latency over its bound (kernel side, as the widget's busy
+line reports it: 0.3 s on a quiet machine, 1 s times the load per core on a busy one), and prints
+the kernel-side and browser-side latency of every control.
 
 ``--reading [NOTEBOOK ...]`` runs the reading check instead: every notebook with inline numbers
 or MyST directives (default: all such notebooks), as an executed copy (outputs and evaluated inline
@@ -391,7 +393,9 @@ box.querySelectorAll('.widget-toggle-buttons').forEach(s => {
   const lab = s.querySelector('.widget-label');
   const act = s.querySelector('button.mod-active');
   out.push(['toggle', lab ? lab.textContent.trim() : '?', act ? act.textContent.trim() : '']); });
-return [out, key, document.querySelectorAll('.widget-interact').length];
+const done = box.querySelector('.tuken-updated');
+const kernel = done ? [Number(done.dataset.update), Number(done.dataset.seconds)] : null;
+return [out, key, document.querySelectorAll('.widget-interact').length, kernel];
 """
 
 CONTROL_ELEMENT = """
@@ -411,6 +415,46 @@ for (const s of box.querySelectorAll(sel)) {
 }
 return null;
 """
+
+
+RUN_STATE = """
+// the open notebook's Run All state, from its model (cells out of view included): [finished, errors]
+const w = window.jupyterapp.shell.currentWidget;
+const kernel = w.sessionContext.session && w.sessionContext.session.kernel;
+const cells = w.content.model.cells;
+const errs = [];
+let pending = 0;
+for (let i = 0; i < cells.length; i++) {
+  const c = cells.get(i);
+  if (c.type !== 'code') continue;
+  if (c.sharedModel.getSource().trim() && c.executionCount === null) pending += 1;
+  c.outputs.toJSON().forEach(o => {
+    if (o.output_type === 'error') errs.push('cell ' + i + ': ' + o.ename + ': ' + String(o.evalue).slice(0, 200));
+    if (o.output_type === 'stream' && o.name === 'stderr' && /Traceback|Error/.test(String(o.text)))
+      errs.push('cell ' + i + ' (stderr): ' + String(o.text).slice(0, 200));
+  });
+}
+const idle = kernel && kernel.status === 'idle';
+return [Boolean(idle && (pending === 0 || errs.length)), errs, pending];
+"""
+
+
+def _run_all(drv, notebook: str, timeout: float = 900) -> tuple[float, list[str]]:
+    """Run All in the open notebook and wait until the kernel is idle with every cell run (or an
+    error stopped it); (seconds, error outputs)."""
+    def finished():
+        # idle twice, half a second apart: Run All sends the cells one after the other
+        if not drv.execute_script(RUN_STATE)[0]:
+            return None
+        time.sleep(0.5)
+        state = drv.execute_script(RUN_STATE)
+        return state if state[0] else None
+
+    t0 = time.monotonic()
+    drv.execute_script("window.jupyterapp.commands.execute('notebook:run-all-cells')")
+    time.sleep(1.0)
+    state = _wait(finished, timeout, f"Run All of {notebook} to finish", poll=0.5)
+    return time.monotonic() - t0, state[1]
 
 
 def _open(drv, port: int, token: str, notebook: str) -> None:
@@ -439,15 +483,35 @@ def _move(drv, kind: str, label: str) -> None:
         el.click()
 
 
-def controls_check(notebooks: list[str], max_latency: float, quiet_latency: float) -> int:
+#: the other pages of Chapters 4, 5, 6.1 and 6.2, which the controls check runs whole (Run All) too
+CHAPTER_PAGES = ("ch4_parameter_estimation.ipynb", "ch4_positivity_rule.ipynb", "ch4_throttle_speed_torque.ipynb",
+                 "ch5_controller_design.ipynb", "ch5_section_6_1_designs.ipynb", "ch5_1_epa_cycle.ipynb",
+                 "ch6_1_self_tuning.ipynb", "ch6_1_campaigns.ipynb", "ch6_2_both_cells.ipynb")
+
+
+def _kernel_seconds(drv, after: int, timeout: float = 60.0):
+    """The kernel-side time of the widget's update number ``after + 1`` or later, from its busy
+    line (``tuken.widgets._common.busy_indicator``): (update number, seconds)."""
+    return _wait(lambda: (lambda r: r[3] if r and r[3] and r[3][0] > after else None)(
+        drv.execute_script(CONTROLS)), timeout, "the widget's kernel-side time of the update", poll=0.01)
+
+
+def controls_check(notebooks: list[str], max_latency: float, quiet_latency: float,
+                   pages: tuple = CHAPTER_PAGES) -> int:
     """Run each widget notebook (Run All) in JupyterLab and move every control of its widget
-    once, waiting for the new figure: no widget error, no traceback, every control answers (its
-    state changes and the figure is redrawn), and the median update latency (control moved to
-    new figure) of a bounded notebook is at most ``max_latency`` (1 s), times the load per core
-    on a busy machine.  The quiet-machine target (``quiet_latency``, 0.3 s) is reported beside
-    it, met or missed, not enforced: the Chapter 4 and 5 widgets do not meet it yet (median
-    0.54 s and 0.44 s measured here).  Prints the latency table: median and maximum per
-    notebook, and every control's time."""
+    once, waiting for the new figure; then run each of ``pages`` (the other pages of Chapters
+    4-6.2) whole.  Fails on an error output, a widget error, a traceback, a control that does
+    not answer (its state changes and the figure is redrawn), or a Chapter 4 or 5 median update
+    latency over its bound.
+
+    Two latencies are measured per move: in the kernel, from the new setting to the new figure
+    (what the widget's busy line reports: the issue's measure), and in the browser, from the key
+    press or click to the new image on the page (the kernel's time plus the messages and the
+    page's rendering).  The kernel-side median of a bounded notebook must be at most
+    ``quiet_latency`` (0.3 s) on a quiet machine (load average at most one per core), and at most
+    ``max_latency`` (1 s) times the load per core on a busier one; the browser-side median at most
+    ``max_latency`` times the load per core (at least 1).  Prints the latency table: median and
+    maximum per notebook, and every control's two times."""
     work = Path(tempfile.mkdtemp(prefix="tuken-controls-"))
     shutil.copytree(ROOT / "notebooks", work / "notebooks", ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
     port, token = _free_port(), secrets.token_hex(16)
@@ -455,57 +519,21 @@ def controls_check(notebooks: list[str], max_latency: float, quiet_latency: floa
     lab = drv = None
     problems: list[str] = []
     table = []
+    runs = []
     try:
         lab = start_lab(work / "notebooks", port, token, log)
         drv = browser()
-        for nb in notebooks:
-            marker, bound_quiet = WIDGET_NOTEBOOKS[nb]
+        for nb in list(notebooks) + [p for p in pages if p not in notebooks]:
             _open(drv, port, token, nb)
-            t0 = time.monotonic()
-            drv.execute_script("window.jupyterapp.commands.execute('notebook:run-all-cells')")
-            found = _wait(lambda: (lambda r: r if r and r[0] and r[1] else None)(drv.execute_script(CONTROLS)),
-                          900, f"the widget of {nb} and its figure", poll=0.5)
-            # wait for Run All to finish: no cell still running ([*])
-            _wait(lambda: not drv.execute_script(
-                "return Array.from(document.querySelectorAll('.jp-InputPrompt')).some(e => e.innerText.includes('*'))"),
-                900, f"Run All of {nb} to finish", poll=0.5)
-            print(f"live: {nb}: Run All done in {time.monotonic() - t0:.1f} s; widget controls: "
-                  + ", ".join(f"{k} {lab!r}" for k, lab, _ in found[0]))
-            lat = []
-            for kind, label, state in found[0]:
-                key = drv.execute_script(CONTROLS)[1]
-                t = time.monotonic()
-                _move(drv, kind, label)
-                try:
-                    new = _wait(lambda: (lambda r: r if r and r[1] and r[1] != key else None)(
-                        drv.execute_script(CONTROLS)), 180, f"the figure to change after moving {label!r}", poll=0.01)
-                except TimeoutError as exc:
-                    problems.append(f"{nb}: {exc}")
-                    continue
-                dt = time.monotonic() - t
-                lat.append(dt)
-                after = {lab_: st for _, lab_, st in new[0]}
-                if after.get(label) == state:
-                    problems.append(f"{nb}: moving {label!r} left its state at {state!r}")
-                table.append((nb, label, kind, dt))
+            took, errors = _run_all(drv, nb)
+            runs.append((nb, took))
+            print(f"live: {nb}: Run All done in {took:.1f} s" + (f", errors: {errors}" if errors else ", no error"))
+            problems += [f"{nb}: {e}" for e in errors]
+            if nb in WIDGET_NOTEBOOKS and not errors:
+                _controls(drv, nb, max_latency, quiet_latency, problems, table)
             errs = drv.execute_script(PAGE_ERRORS)
             if errs:
                 problems.append(f"{nb}: the page shows errors: {errs}")
-            if lat:
-                med = statistics.median(lat)
-                load = os.getloadavg()[0] / (os.cpu_count() or 1)
-                if bound_quiet is None:
-                    verdict = "reported (no bound)"
-                else:
-                    bound = max_latency * max(load, 1.0)
-                    target = quiet_latency if load <= 1.0 else None
-                    verdict = (f"bound {bound:.2f} s (load per core {load:.1f}); quiet target {quiet_latency} s "
-                               + ("met" if target and med <= target else "MISSED" if target else
-                                  "not judged (machine busy)"))
-                    if med > bound:
-                        problems.append(f"{nb}: median update latency {med:.3f} s > {bound:.2f} s")
-                print(f"live: {nb}: {len(lat)} controls, update latency median {med:.3f} s, max {max(lat):.3f} s; "
-                      f"{verdict}")
             # stop the kernel, so that the next notebook has the machine to itself
             drv.execute_script("window.jupyterapp.shell.currentWidget.sessionContext.shutdown()")
             time.sleep(1.0)
@@ -513,18 +541,63 @@ def controls_check(notebooks: list[str], max_latency: float, quiet_latency: floa
         problems += _failure(exc, drv, work / "controls_failure.png")
     finally:
         _shutdown(drv, lab, log)
-    print("live: latency per control (control moved -> new figure, in JupyterLab):")
-    for nb, label, kind, dt in table:
-        print(f"live:   {nb:34s} {label:22s} {kind:9s} {dt:6.3f} s")
+    print("live: latency per control (kernel: new setting -> new figure; browser: control moved -> new image):")
+    for nb, label, kind, kernel, browser_s in table:
+        print(f"live:   {nb:34s} {label:22s} {kind:9s} kernel {kernel:6.3f} s  browser {browser_s:6.3f} s")
     for p in problems:
         print(f"FAIL {p}")
     if problems:
         print(f"live: JupyterLab log kept in {work / 'jupyterlab.log'}")
         return 1
     shutil.rmtree(work, ignore_errors=True)
-    print(f"live: controls ok ({len(notebooks)} notebooks: every control moved once, each redrew its figure, "
-          "no widget error)")
+    print(f"live: controls ok ({len(runs)} notebooks run whole, no error; every control of the "
+          f"{len(notebooks)} widgets moved once, each redrew its figure)")
     return 0
+
+
+def _controls(drv, nb: str, max_latency: float, quiet_latency: float, problems: list, table: list) -> None:
+    """Move every control of the widget of the open notebook once (see :func:`controls_check`)."""
+    _, bound_quiet = WIDGET_NOTEBOOKS[nb]
+    found = _wait(lambda: (lambda r: r if r and r[0] and r[1] else None)(drv.execute_script(CONTROLS)),
+                  120, f"the widget of {nb} and its figure", poll=0.5)
+    print(f"live: {nb}: widget controls: " + ", ".join(f"{k} {lab!r}" for k, lab, _ in found[0]))
+    kernel_s, browser_s = [], []
+    for kind, label, state in found[0]:
+        now = drv.execute_script(CONTROLS)
+        key, seen = now[1], (now[3] or (0, 0.0))[0]
+        t = time.monotonic()
+        _move(drv, kind, label)
+        try:
+            new = _wait(lambda: (lambda r: r if r and r[1] and r[1] != key else None)(
+                drv.execute_script(CONTROLS)), 180, f"the figure to change after moving {label!r}", poll=0.01)
+            dt = time.monotonic() - t
+            _, kt = _kernel_seconds(drv, seen)
+        except TimeoutError as exc:
+            problems.append(f"{nb}: {exc}")
+            continue
+        kernel_s.append(kt)
+        browser_s.append(dt)
+        after = {lab_: st for _, lab_, st in new[0]}
+        if after.get(label) == state:
+            problems.append(f"{nb}: moving {label!r} left its state at {state!r}")
+        table.append((nb, label, kind, kt, dt))
+    if not kernel_s:
+        return
+    kmed, bmed = statistics.median(kernel_s), statistics.median(browser_s)
+    load = os.getloadavg()[0] / (os.cpu_count() or 1)
+    line = (f"live: {nb}: {len(kernel_s)} controls, median / max update latency: kernel {kmed:.3f} / "
+            f"{max(kernel_s):.3f} s, browser {bmed:.3f} / {max(browser_s):.3f} s; ")
+    if bound_quiet is None:
+        print(line + "reported (no bound)")
+        return
+    kbound = quiet_latency if load <= 1.0 else max_latency * load
+    bbound = max_latency * max(load, 1.0)
+    print(line + f"bounds: kernel {kbound:.2f} s ({'quiet machine' if load <= 1.0 else 'busy machine'}, "
+          f"load per core {load:.1f}), browser {bbound:.2f} s")
+    if kmed > kbound:
+        problems.append(f"{nb}: median kernel-side update latency {kmed:.3f} s > {kbound:.2f} s")
+    if bmed > bbound:
+        problems.append(f"{nb}: median browser-side update latency {bmed:.3f} s > {bbound:.2f} s")
 
 
 # ------------------------------------------------------------------ the reading check (MyST)

@@ -13,7 +13,7 @@ import pytest
 
 from tuken.ident import _kernels
 from tuken.ident.pmf import poisson_filter_coefficients
-from tuken.ident.rls import UDRLS
+from tuken.ident.rls import UDRLS, recursive_els
 from tuken.ident.search import identify_step
 from tuken.ident.srivc import simulate
 from tuken.plant._jit import AVAILABLE, reference_path
@@ -37,6 +37,20 @@ def test_ud_rls_rows_equals_udrls():
     got = _kernels.ud_rls_rows(Phi, y, js, 1e10)
     np.testing.assert_array_equal(got, ref.theta)
     assert ref.n_rejected == 1
+
+
+@pytest.mark.parametrize("orders, p0, lam", [((2, 2, 2), 1e10, 1.0), ((3, 1, 2), 1e4, 0.98), ((1, 3, 0), 1e3, 1.0)])
+def test_recursive_els_is_the_same_on_both_paths(orders, p0, lam):
+    """Eqs 4.21-4.24 compiled (the Chapter 4 noise explorer's ELS column) and in Python."""
+    rng = np.random.default_rng(3)
+    u = rng.standard_normal(600)
+    y = np.convolve(u, [0.0, 0.3, 0.2, 0.1])[:600] + 0.2 * rng.standard_normal(600)
+    got = recursive_els(u, y, *orders, p0=p0, lam=lam)
+    with reference_path():
+        ref = recursive_els(u, y, *orders, p0=p0, lam=lam)
+    for a, b in ((got.theta, ref.theta), (got.history, ref.history), (got.residuals, ref.residuals)):
+        np.testing.assert_array_equal(a, b)
+    assert _kernels.els_prediction(u, y, *orders, p0, lam) is not None
 
 
 @pytest.mark.parametrize("hold", ["zoh", "foh"])

@@ -104,6 +104,34 @@ def test_the_widget_figure_shows_the_latest_result(widget):
     assert fig.png()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def _pixels(data: bytes):
+    import io
+
+    from PIL import Image
+    return np.asarray(Image.open(io.BytesIO(data)), float)
+
+
+def test_figure_updated_in_place_matches_a_full_redraw():
+    """The fast path (data, legends and title drawn over the kept image of the axes; the b1 panel
+    redrawn when its limits change) draws the image that drawing the figure from scratch does."""
+    from tuken.widgets.ch4_parameter_estimation import NoiseFigure
+    fast = NoiseFigure()
+    views = [explore_noise(nsr, 500, n, draw=False) for nsr, n in ((30.0, 3), (35.0, 3), (35.0, 4), (40.0, 4))]
+    for v in views:
+        fast.update(v)
+        img = fast.png()
+    assert not fast.full
+    fresh = NoiseFigure()
+    fresh.update(views[-1])
+    fresh.a1.set_ylim(*fast.a1.get_ylim())         # the limits the fast figure kept
+    fresh.png()
+    a, b = _pixels(img), _pixels(fresh.png())
+    assert a.shape == b.shape
+    assert np.mean(np.abs(a - b) > 40) < 2e-3       # antialiasing of redrawn edges only
+    blank = _pixels(NoiseFigure().png())             # the figure before any data
+    assert np.mean(np.abs(a - blank) > 40) > 1e-2
+
+
 def test_settings_seen_before_are_not_identified_again(widget, monkeypatch, capsys):
     import tuken.widgets.ch4_parameter_estimation as mod
     calls = []
@@ -114,7 +142,7 @@ def test_settings_seen_before_are_not_identified_again(widget, monkeypatch, caps
     c["NSR [%]"].value = 45.0                     # a new setting: both seeds run, and say so
     first = widget.result
     assert sorted(a[2] for a in calls) == [0, 1]
-    assert "identifying seed 1 (2 of 2 new" in capsys.readouterr().out
+    assert "identifying seeds 0, 1 (2 new; NSR 45 %, N = " in capsys.readouterr().out
     c["NSR [%]"].value = 50.0
     capsys.readouterr()
     c["NSR [%]"].value = 45.0                     # back: nothing runs, nothing to say

@@ -184,7 +184,8 @@ def test_panels_redrawn_after_a_limit_change_match_a_full_redraw():
 
 
 def test_busy_indicator_shows_while_the_callback_runs():
-    """The line above the figure says "updating" during the callback and is empty after it."""
+    """The line above the figure says "updating" during the callback and, after it, how long the
+    update took in the kernel (also kept in ``busy.seconds``)."""
     from tuken.widgets import _common
     from tuken.widgets.ch5_controller_design import design_widget
 
@@ -193,5 +194,8 @@ def test_busy_indicator_shows_while_the_callback_runs():
     w.busy.widget.observe(lambda ch: seen.append(ch["new"]), "value")
     slider = {c.description: c for c in w.children if hasattr(c, "value") and c.description}["observer a_o"]
     slider.value = 0.2
-    assert seen and seen[0] == _common.BUSY_HTML and seen[-1] == ""
-    assert w.busy.widget.value == "" and w.children[-1] is w.out
+    assert seen and seen[0] == _common.BUSY_HTML and seen[-1] != _common.BUSY_HTML
+    dt = w.busy.seconds[-1]
+    assert len(w.busy.seconds) == 2 and 0 < dt < 60          # the first update, then this one
+    assert w.busy.widget.value == _common.done_html(dt, 2) and f"updated in {dt:.2f} s" in w.busy.widget.value
+    assert w.children[-1] is w.out

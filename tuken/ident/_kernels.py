@@ -9,7 +9,9 @@
   :mod:`tuken.ident.search` (the first-order recursions that
   ``scipy.signal.lfilter`` runs there, in its operation order);
 * :func:`listing_error` -- the simulation-error loop of the listing's ``tmodelN``
-  (``_tmodel`` in :mod:`tuken.ident.search`).
+  (``_tmodel`` in :mod:`tuken.ident.search`);
+* :func:`els_prediction` -- the recursive extended least squares of
+  :func:`tuken.ident.rls.recursive_els` (Eqs 4.21-4.24) with the a-priori noise term.
 
 Each does the reference's floating-point operations in the same order (no ``fastmath``), so
 the results are the same bits; ``tests/test_fast_ident.py`` holds that.  Each function returns
@@ -22,7 +24,7 @@ import numpy as np
 
 from tuken.plant._jit import call, enabled, njit
 
-__all__ = ["ud_rls_rows", "chain_filter", "listing_error"]
+__all__ = ["ud_rls_rows", "chain_filter", "listing_error", "els_prediction"]
 
 
 @njit
@@ -200,3 +202,94 @@ def listing_error(az, bz, yest, u, b, start: int, last: int):
         return None
     return call(_lerr, np.asarray(az, dtype=float), np.asarray(bz, dtype=float), yest, np.asarray(u, dtype=float),
                  np.asarray(b, dtype=float), int(start), int(last))
+
+
+@njit
+def _els(u, y, na, nb, nc, p0, lam):
+    N = y.size
+    n = na + nb + nc
+    U = np.eye(n)
+    D = np.full(n, p0)
+    th = np.zeros(n)
+    f = np.empty(n)
+    v = np.empty(n)
+    K = np.empty(n)
+    phi = np.empty(n)
+    eps = np.zeros(N)
+    hist = np.zeros((N, n))
+    m = max(na, max(nb, nc))
+    for k in range(N):
+        for i in range(1, na + 1):
+            phi[i - 1] = y[k - i] if k - i >= 0 else 0.0
+        for i in range(1, nb + 1):
+            phi[na + i - 1] = u[k - i] if k - i >= 0 else 0.0
+        for i in range(1, nc + 1):
+            phi[na + nb + i - 1] = eps[k - i] if k - i >= 0 else 0.0
+        s = 0.0
+        for i in range(n):
+            s += th[i] * phi[i]
+        if k < m:
+            e = y[k] - s
+        else:
+            ok = np.isfinite(y[k])
+            for i in range(n):
+                if not np.isfinite(phi[i]):
+                    ok = False
+            if not ok:                      # UDRLS.update rejects the row
+                e = np.nan
+            else:
+                e = y[k] - s
+                # ud_update: f = U^T phi, v = D f
+                for jc in range(n):
+                    acc = 0.0
+                    for i in range(jc):
+                        acc += U[i, jc] * phi[i]
+                    f[jc] = phi[jc] + acc
+                for jc in range(n):
+                    v[jc] = D[jc] * f[jc]
+                alpha = 1.0 + v[0] * f[0]
+                D[0] = D[0] / alpha / lam
+                K[0] = v[0]
+                for jc in range(1, n):
+                    a_last = alpha
+                    alpha = a_last + v[jc] * f[jc]
+                    D[jc] = D[jc] * a_last / alpha / lam
+                    pp = -f[jc] / a_last
+                    for i in range(jc):
+                        uij = U[i, jc]
+                        U[i, jc] = uij + K[i] * pp
+                        K[i] = K[i] + uij * v[jc]
+                    K[jc] = v[jc]
+                g = e / alpha
+                for i in range(n):
+                    th[i] += K[i] * g
+        eps[k] = e
+        for i in range(n):
+            hist[k, i] = th[i]
+    return th.copy(), hist, eps
+
+
+def els_prediction(u, y, na: int, nb: int, nc: int, p0: float, lam: float = 1.0):
+    """Recursive ELS with eps(k) = y(k) - phi^T(k) theta(k-1), as
+    :func:`tuken.ident.rls.recursive_els` with ``noise_term="prediction"`` computes it.
+
+    Parameters
+    ----------
+    u, y : numpy.ndarray, shape (N,)
+        Finite input and output samples.
+    na, nb, nc : int
+        Orders of A, B and C.
+    p0 : float
+        Initial covariance P(0) = p0 I.
+    lam : float
+        Forgetting factor.
+
+    Returns
+    -------
+    tuple or None
+        (theta, history (N, na+nb+nc), eps), or None when the compiled path is off.
+    """
+    if not enabled():
+        return None
+    return call(_els, np.ascontiguousarray(u, dtype=float), np.ascontiguousarray(y, dtype=float),
+                int(na), int(nb), int(nc), float(p0), float(lam))

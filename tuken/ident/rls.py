@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _kernels
 from ._checks import finite_array
 
 __all__ = [
@@ -539,7 +540,11 @@ def recursive_els(u, y, na: int = 2, nb: int = 2, nc: int = 2, p0: float = 1e4,
     if u.size != y.size:
         raise ValueError(f"u and y must have the same length, got {u.size} and {y.size}")
     p = na + nb + nc
-    est = UDRLS(p, p0=p0, lam=lam)
+    est = UDRLS(p, p0=p0, lam=lam)           # checks p0 and lam
+    if noise_term == "prediction":
+        fast = _kernels.els_prediction(u, y, na, nb, nc, p0, lam)
+        if fast is not None:                  # the compiled mirror of the loop below
+            return ELSResult(fast[0], fast[1], fast[2], na, nb, nc)
     eps = np.zeros(y.size)
     hist = np.zeros((y.size, p))
     m = max(na, nb, nc)

@@ -161,9 +161,13 @@ class ObserverSweep:
 
 
 def observer_sweep(b, a, h=0.2, tau=0.30, integrator=True, cancel_zeros=False,
-                   grid=None) -> ObserverSweep:
+                   grid=None, delay_margins: bool = True) -> ObserverSweep:
     """max |root of R1|, modulus and delay margin for each fixed ``a_o`` in ``grid``,
-    and where the modified search (Section 5.3) stops for the same settings."""
+    and where the modified search (Section 5.3) stops for the same settings.
+
+    ``delay_margins=False`` leaves the delay margins NaN: finding each one closes the loop for
+    every delay up to the first that destabilises it, more than half of a sweep's time, and the
+    Chapter 5 explorer does not show them."""
     grid = np.round(np.arange(0.0, 0.951, 0.01), 2) if grid is None else np.asarray(grid, float)
     mr, mm, dm = [], [], []
     for ao in grid:
@@ -171,7 +175,7 @@ def observer_sweep(b, a, h=0.2, tau=0.30, integrator=True, cancel_zeros=False,
                            observer=float(ao))
         mr.append(max_r1_root(d))
         mm.append(d.report.modulus_margin)
-        dm.append(d.report.delay_margin)
+        dm.append(d.report.delay_margin if delay_margins else float("nan"))
     s = pole_placement(b, a, h, tau, integrator=integrator, cancel_zeros=cancel_zeros,
                        observer="search")
     return ObserverSweep(grid, np.array(mr), np.array(mm), np.array(dm),

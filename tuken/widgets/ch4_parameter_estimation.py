@@ -20,7 +20,7 @@ import numpy as np
 import scipy.signal
 
 from tuken.ident import table_4_2_experiment
-from tuken.widgets._common import Memo, interactive_figure
+from tuken.widgets._common import BlitFigure, Memo, interactive_figure
 
 __all__ = ["METHODS", "NoiseView", "NoiseFigure", "explore_noise", "noise_widget"]
 
@@ -123,12 +123,14 @@ def _draw(v: NoiseView):
     return fig.fig
 
 
-class NoiseFigure:
+class NoiseFigure(BlitFigure):
     """The two panels of the noise explorer, built once and updated in place.
 
     :meth:`update` changes the data of the step-response lines and of the b1 markers, the
-    b1 axis limits and the title; :meth:`png` renders with Agg at the figure's dpi (see
-    :mod:`tuken.widgets._common`).  It draws what :func:`_draw` draws.
+    title and, when they no longer fit, the b1 axis limits; :meth:`png`
+    (:class:`tuken.widgets._common.BlitFigure`) renders with Agg at the figure's dpi, drawing
+    only the data, the legends and the title over the kept image of the axes when no limit
+    changed, and the b1 panel again when one did.  It draws what :func:`_draw` draws.
     """
 
     def __init__(self, fig=None, dpi: float = 80):
@@ -136,6 +138,7 @@ class NoiseFigure:
         from matplotlib.ticker import MaxNLocator
         self.fig = fig = Figure(figsize=(10, 3.8), dpi=dpi) if fig is None else fig
         self.a0, self.a1 = a0, a1 = fig.subplots(1, 2)
+        self.panels = (a0, a1)
         t = 0.02 * np.arange(150)
         a0.plot(t, _step(TRUE), "k", lw=2, label="Eq 4.19 sampled (true)")
         self.steps, self.points = {}, {}
@@ -156,9 +159,25 @@ class NoiseFigure:
             ax.legend(fontsize="small")
         self.title = fig.suptitle("", fontsize=10)
         fig.tight_layout(rect=(0, 0, 1, 0.93))
+        self._drawn = False
+
+    def _dynamic(self):
+        return (*self.steps.values(), *self.points.values(), self.a0.get_legend(), self.a1.get_legend(),
+                self.title)
+
+    @staticmethod
+    def _b1_limits(b1, old):
+        """Log-axis limits for the b1 values ``b1`` (> 0), or None when ``old`` still shows them
+        well: every value at least a factor 1.2 inside, and no more than ten times the range
+        they need (so that most moves redraw only the data)."""
+        lo, hi = b1.min() / 1.6, b1.max() * 1.6
+        if old is not None and old[0] * 1.2 <= b1.min() and b1.max() * 1.2 <= old[1] \
+                and np.log(old[1] / old[0]) <= np.log(hi / lo) + np.log(10.0):
+            return None
+        return lo, hi
 
     def update(self, v: NoiseView) -> None:
-        """Show ``v``."""
+        """Show ``v`` (sets ``full`` and ``stale`` for :meth:`png`)."""
         b1 = [1e3 * TRUE[2]]
         for i, m in enumerate(METHODS):
             self.steps[m].set_ydata(v.step[m])
@@ -166,13 +185,18 @@ class NoiseFigure:
             b1 += list(1e3 * v.estimates[m][:, 2])
         b1 = np.abs(np.asarray(b1, float))
         b1 = b1[np.isfinite(b1) & (b1 > 0)]
-        self.a1.set_xlim(-0.4, len(v.seeds) - 0.4)
-        self.a1.set_ylim(b1.min() / 1.6, b1.max() * 1.6)
+        stale = set()
+        xlim = (-0.4, len(v.seeds) - 0.4)
+        if not np.allclose(self.a1.get_xlim(), xlim):
+            self.a1.set_xlim(*xlim)
+            stale.add(self.a1)
+        lim = self._b1_limits(b1, self.a1.get_ylim() if self._drawn else None)
+        if lim is not None:
+            self.a1.set_ylim(*lim)
+            stale.add(self.a1)
         self.title.set_text(_title(v))
-
-    def png(self) -> bytes:
-        from tuken.widgets._common import png
-        return png(self.fig)
+        self.full, self.stale = not self._drawn, stale
+        self._drawn = True
 
 
 def _title(v: NoiseView) -> str:
@@ -186,7 +210,7 @@ def noise_widget(nsr_percent: float = 30.0, n_samples: int = 500, n_seeds: int =
     Children (in order): NSR slider (0-100 %), record-length slider (250-4000 samples),
     seeds slider (1-5), then the output area.  ``widget.result`` holds the latest
     :class:`NoiseView`.  Every (NSR, N, seed) run is cached, so a setting seen before
-    answers at once; a new one identifies only the seeds not yet run, saying which.
+    answers at once; a new one identifies only the seeds not yet run, saying which in one line.
     ``widget.figure`` is the :class:`NoiseFigure` the callback redraws."""
     import ipywidgets as W
     _check(float(nsr_percent), n_samples, n_seeds)
@@ -203,16 +227,16 @@ def noise_widget(nsr_percent: float = 30.0, n_samples: int = 500, n_seeds: int =
     calls = []
 
     def update(nsr_percent, n_samples, n_seeds):
-        # a long record takes a few tenths of a second per seed: say which seeds run, then
-        # show the figure.  Not on the first call, made while the cell itself runs.
+        # a long record takes a tenth of a second or more per seed: say in one line which seeds
+        # run, then show the figure.  Not on the first call, made while the cell itself runs.
         from IPython.display import clear_output
         progress = bool(calls)
         calls.append(1)
         todo = [s for s in range(int(n_seeds)) if _key(nsr_percent, n_samples, s) not in _RUNS]
-        for k, s in enumerate(todo):
-            if progress:
-                print(f"identifying seed {s} ({k + 1} of {len(todo)} new; NSR {nsr_percent:g} %, "
-                      f"N = {n_samples}) ...", flush=True)
+        if progress and todo:
+            print(f"identifying seed{'s' if len(todo) > 1 else ''} {', '.join(map(str, todo))} "
+                  f"({len(todo)} new; NSR {nsr_percent:g} %, N = {n_samples}) ...", flush=True)
+        for s in todo:
             _experiment(float(nsr_percent), int(n_samples), s)
         if progress and todo:
             clear_output(wait=True)

@@ -23,6 +23,7 @@ from tuken.design import pole_placement
 from tuken.design.dissertation import PLANT_6_1, PLANT_6_10
 from tuken.design.safe import ENGINE_PLANT_Z
 from tuken.plots.ch5_controller_design import max_r1_root, observer_sweep
+from tuken.widgets._common import BlitFigure
 
 __all__ = ["PLANTS", "DesignView", "DesignFigure", "explore_design", "design_widget"]
 
@@ -86,9 +87,10 @@ def _check(plant, tau, a_o):
 
 @lru_cache(maxsize=64)
 def _sweep(plant: str, tau: float, integrator: bool, cancel_zeros: bool):
-    """The fixed-``a_o`` sweep for one setting (cached: moving ``a_o`` does not change it)."""
+    """The fixed-``a_o`` sweep for one setting (cached: moving ``a_o`` does not change it);
+    without the delay margins, which the explorer does not show."""
     b, a = PLANTS[plant]
-    return observer_sweep(b, a, H, tau, integrator, cancel_zeros, grid=SWEEP_GRID)
+    return observer_sweep(b, a, H, tau, integrator, cancel_zeros, grid=SWEEP_GRID, delay_margins=False)
 
 
 SWEEP_GRID = np.round(np.arange(0.0, 0.951, 0.025), 3)
@@ -127,14 +129,15 @@ def explore_design(plant: str = "Eq 6.10 (3rd order)", tau: float = 0.30, a_o: f
     return view
 
 
-class DesignFigure:
+class DesignFigure(BlitFigure):
     """The four panels of the design explorer, built once and updated in place.
 
     :meth:`update` changes only the data of the existing artists (step responses, roots of
     R, the sweep curves and the two a_o markers), the title and, in steps, the axis limits;
-    :meth:`png` renders the figure with Agg, without the two-pass tight bounding box of the
-    inline backend, and redraws only the data artists when no limit changed.  This is what
-    keeps one move of any control of the widget under 0.3 s.
+    :meth:`png` (:class:`tuken.widgets._common.BlitFigure`) renders the figure with Agg,
+    without the two-pass tight bounding box of the inline backend, and redraws only the data
+    artists when no limit changed.  This is what keeps one move of any control of the widget
+    under 0.3 s.
     """
 
     def __init__(self, fig=None, dpi: float = 80):
@@ -144,6 +147,7 @@ class DesignFigure:
         self.fig = fig
         (ay, au), (az, ao) = fig.subplots(2, 2)
         self.ay, self.au, self.az, self.ao = ay, au, az, ao
+        self.panels = (ay, au, az, ao)
         self.lines = {}
         for ax, key in ((ay, "y"), (au, "u")):
             self.lines[key] = ax.step([0], [0], where="post", label="reference step")[0]
@@ -265,58 +269,6 @@ class DesignFigure:
 
     def _panels(self, ax):
         return (self.ao, self.ao2) if ax is self.ao else (ax,)
-
-    def _redraw_panels(self, canvas, stale) -> None:
-        """Paint the area of each stale panel (with its ticks and labels) in the figure's
-        colour, draw the panel again (its static parts) and keep the new image."""
-        from matplotlib.patches import Rectangle
-        from matplotlib.transforms import Bbox
-        renderer = canvas.get_renderer()
-        for ax in (self.ay, self.au, self.az, self.ao):
-            if ax not in stale:
-                continue
-            axes = self._panels(ax)
-            new = self._box(ax, renderer)
-            box = Bbox.union([self._boxes.get(ax, new), new]).expanded(1.02, 1.04)
-            Rectangle(box.p0, box.width, box.height, transform=None, lw=0,
-                      facecolor=self.fig.get_facecolor()).draw(renderer)
-            for a in axes:
-                a.draw(renderer)
-            self._boxes[ax] = new
-        self._background = canvas.copy_from_bbox(self.fig.bbox)
-
-    def _box(self, ax, renderer):
-        """The area of a panel with its ticks and labels (both axes of the twin panel)."""
-        from matplotlib.transforms import Bbox
-        return Bbox.union([a.get_tightbbox(renderer) for a in self._panels(ax)])
-
-    def png(self) -> bytes:
-        """The figure as PNG bytes (Agg, at the figure's dpi).
-
-        A full redraw draws the static parts once (axes, ticks, grids, legends) and keeps
-        that image; otherwise the stale panels are painted over and redrawn into the kept
-        image, and the data artists, legends and title are drawn over it (blitting).
-        """
-        from tuken.widgets._common import canvas as agg_canvas
-        from tuken.widgets._common import png
-        canvas = agg_canvas(self.fig)
-        dyn = self._dynamic()
-        if getattr(self, "full", True) or getattr(self, "_background", None) is None:
-            for art in dyn:
-                art.set_animated(True)
-            canvas.draw()
-            self._background = canvas.copy_from_bbox(self.fig.bbox)
-            self._boxes = {ax: self._box(ax, canvas.get_renderer())
-                           for ax in (self.ay, self.au, self.az, self.ao)}
-        else:
-            canvas.restore_region(self._background)
-            stale = getattr(self, "stale", set())
-            if stale:
-                self._redraw_panels(canvas, stale)
-        renderer = canvas.get_renderer()
-        for art in dyn:
-            art.draw(renderer)
-        return png(self.fig, draw=False)
 
 
 def design_widget(plant: str = "Eq 6.10 (3rd order)", tau: float = 0.30, a_o: float = 0.0,
