@@ -23,10 +23,11 @@ loaded and MathJax has typeset the page, and fails when a page
   ``Static stand-in N`` (images inside collapsed solutions are exempt).
 
 It prints, per page, the page height in px at both widths, the number of elements wider than
-the column, and how far down (px at 1280 px) the first result is (a figure, a table or a
-printed output, outside closed dropdowns; "-" for prose pages).  That last number is reported,
-not checked: the target of a first result within 1,200 px is not met by every page yet
-(``--measure-only`` reports everything without failing).
+the column, and how far down (px at 1280 px) the first result is (a figure, a table or a cell's
+output: printed text, a computed list, a result table folded under its summary line; not one
+inside a closed dropdown; "-" for prose pages), and lists the pages whose first result is more
+than :data:`MAX_FIRST_RESULT_PX` (1,200 px) down.  That target is reported, not enforced: five
+pages still miss it.  ``--measure-only`` reports everything without failing.
 
 Screenshots are written to ``_build/screenshots/``.  Usage: ``python tests/book_check.py [_build/html]``.
 """
@@ -86,9 +87,11 @@ full.querySelectorAll('script, style, mjx-assistive-mml').forEach(function (e) {
 // everything a reader can open: closed dropdowns and collapsed inputs included (textContent)
 var notes = full.cloneNode(true);
 notes.querySelectorAll('mjx-container, .MathJax').forEach(function (e) { e.remove(); });
-// the first result a reader meets: a figure, a table or a cell's printed output, from the top
+// the first result a reader meets: a figure, a table or a cell's output (printed text, a computed
+// list or sentence, a result table folded under its summary line), from the top; not one inside a
+// closed dropdown
 var first = null;
-art.querySelectorAll('.cell_output img, .cell_output table, .cell_output pre, table, figure img').forEach(function (e) {
+art.querySelectorAll('.cell_output, table, figure img').forEach(function (e) {
   if (first !== null || e.closest('details') || e.getBoundingClientRect().height === 0) return;
   first = Math.round(e.getBoundingClientRect().top + window.scrollY);
 });
@@ -155,6 +158,8 @@ NOTE_PATTERNS = {
 ALLOWED = {"erratum id": ("notebooks/errata", "book/appendix_c_fortran_map")}
 #: the longest page, at 1280 px (issue: pages of one idea)
 MAX_HEIGHT_PX = 15000
+#: the first result (figure, table or cell output) of a page must start within this many px of the top
+MAX_FIRST_RESULT_PX = 1200
 
 
 def internal_notes(visible: str, full: str, page_name: str) -> list[str]:
@@ -286,6 +291,9 @@ def main(argv=None) -> int:
     print("page height [px] and elements wider than the column, at 1280 px | 420 px; top of the first result at 1280 px:")
     for name, (h, w, hp, wp, first) in MEASURES.items():
         print(f"  {name:45s} {h:8d} {w:4d} | {hp:8d} {wp:4d} | {'-' if first is None else first:>6}")
+    late = {n: m[4] for n, m in MEASURES.items() if m[4] is not None and m[4] > MAX_FIRST_RESULT_PX}
+    print(f"first result more than {MAX_FIRST_RESULT_PX} px down (target, not enforced): "
+          + (", ".join(f"{n} {px}" for n, px in late.items()) or "none"))
     print(f"book_check: {len(pages) - failed} pages ok, {failed} with problems; screenshots in {shots}")
     return 0 if measure_only else (1 if failed else 0)
 
