@@ -46,7 +46,7 @@ import scipy.signal
 
 from ._checks import finite_array, positive
 from .models import resolve_structure
-from .srivc import ThetaView, _foh_filter, _stabilise, _zoh_response, simulate
+from .srivc import ThetaView, _stabilise, filtered_signals, iv_solve, simulate
 
 __all__ = ["NoiseModel", "RIVCResult", "fit_arma", "select_arma", "rivc", "nuisance_basis", "resolve_orders", "OFFSETS"]
 
@@ -431,12 +431,7 @@ def rivc(u, y, model, h: float, den0, num0, delay_s=0.0, *, noise="auto", offset
                         and np.all(np.roots(den).real < 0)):
                     best = (obj_cur, den, num, nuis, P, nmodel)
                 filt = nmodel.whiten
-            sp = [np.r_[1.0, np.zeros(i)] for i in range(n + 1)]
-            yf = [filt(_foh_filter(sp[i], den, h, y)) for i in range(n + 1)]
-            uf = [[filt(_zoh_response(sp[j], den, h, dl[k], U[:, k])) for j in range(m + 1)] for k in range(r_in)]
-            den2 = np.polymul(den, den)
-            xf = [filt(sum(_zoh_response(np.polymul(sp[i], num[k]), den2, h, dl[k], U[:, k]) for k in range(r_in)))
-                  for i in range(n)]
+            yf, uf, xf = filtered_signals(den, num, h, y, U, dl, m, filt)
             ucols = [uf[k][m - j] for k in range(r_in) for j in range(m + 1) if free[k, j]]
             ncols = []
             if nq:
@@ -444,24 +439,13 @@ def rivc(u, y, model, h: float, den0, num0, delay_s=0.0, *, noise="auto", offset
                 ncols = [filt(Bn[:, i]) for i in range(Bn.shape[1])]
                 if initial_state:
                     # (s^i/A_j) delta, sampled exactly
-                    ncols += [filt(_impulse_response(sp[i], den, h, N)) for i in range(n)]
+                    ncols += [filt(_impulse_response(np.r_[1.0, np.zeros(i)], den, h, N)) for i in range(n)]
             Phi = np.column_stack([-yf[n - k] for k in range(1, n + 1)] + ucols + ncols)[win]
             Z = np.column_stack([-xf[n - k] for k in range(1, n + 1)] + ucols + ncols)[win]
-            target = yf[n][win]
-            scale = np.sqrt(np.sum(Z * Z, axis=0))
-            scale[scale == 0] = 1.0
-            try:
-                th = np.linalg.solve((Z / scale).T @ (Phi / scale), (Z / scale).T @ target) / scale
-            except np.linalg.LinAlgError:
+            step = iv_solve(Phi, Z, yf[n][win])
+            if step is None:
                 break
-            if not np.all(np.isfinite(th)):
-                break
-            resid = target - Phi @ th
-            try:
-                s2 = float(resid @ resid) / max(resid.size - th.size, 1)
-                P = s2 * np.linalg.inv(Z.T @ Z)
-            except np.linalg.LinAlgError:
-                P = np.full((p + nq, p + nq), np.nan)
+            th, P = step
             new_den = _stabilise(np.r_[1.0, th[:n]])
             new_num = np.zeros((r_in, m + 1))
             new_num[free] = th[n:p]

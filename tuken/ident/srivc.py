@@ -174,6 +174,79 @@ def _foh_filter(num, den, h, y):
     return scipy.signal.lfilter(np.ravel(numd), dend, y)
 
 
+def filtered_signals(den, num, h: float, y, U, dl, m: int, filt=None):
+    """The signals of one (S)RIVC iteration: ``y`` through s^i/A (FOH, i = 0..n), each input
+    through s^j/A (ZOH, with its delay, j = 0..m) and the instruments, the noise-free output
+    of the current model through s^i/A (i = 0..n-1), each passed through ``filt`` (a noise
+    prefilter, Eq 4.5's linear dynamic operation) when given.
+
+    Parameters
+    ----------
+    den : ndarray
+        Current A(s), monic, descending powers.
+    num : ndarray, shape (r, m+1)
+        Current B_k(s), one row per input.
+    h : float
+        Sampling period [s].
+    y : ndarray, shape (N,)
+        Output samples.
+    U : ndarray, shape (N, r)
+        Input samples.
+    dl : ndarray, shape (r,)
+        Input delays [s].
+    m : int
+        Numerator order.
+    filt : callable, optional
+        Applied to every signal.
+
+    Returns
+    -------
+    yf, uf, xf : lists of ndarray
+        ``yf[i]`` (n+1), ``uf[k][j]`` (r x (m+1)), ``xf[i]`` (n).
+    """
+    n = den.size - 1
+    f = (lambda x: x) if filt is None else filt
+    sp = [np.r_[1.0, np.zeros(i)] for i in range(n + 1)]          # s^i
+    yf = [f(_foh_filter(sp[i], den, h, y)) for i in range(n + 1)]
+    uf = [[f(_zoh_response(sp[j], den, h, dl[k], U[:, k])) for j in range(m + 1)] for k in range(U.shape[1])]
+    den2 = np.polymul(den, den)
+    xf = [f(sum(_zoh_response(np.polymul(sp[i], num[k]), den2, h, dl[k], U[:, k]) for k in range(U.shape[1])))
+          for i in range(n)]
+    return yf, uf, xf
+
+
+def iv_solve(Phi, Z, target):
+    """The instrumental-variable solution of ``Z^T Phi theta = Z^T target`` (columns scaled to
+    unit instrument norm) and its covariance s^2 (Z^T Z)^-1, or None when the system is singular
+    or its solution not finite.
+
+    Parameters
+    ----------
+    Phi, Z : ndarray, shape (N, p)
+        Regressors and instruments.
+    target : ndarray, shape (N,)
+
+    Returns
+    -------
+    (theta, P) or None
+    """
+    scale = np.sqrt(np.sum(Z * Z, axis=0))
+    scale[scale == 0] = 1.0
+    try:
+        th = np.linalg.solve((Z / scale).T @ (Phi / scale), (Z / scale).T @ target) / scale
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(th)):
+        return None
+    resid = target - Phi @ th
+    try:
+        s2 = float(resid @ resid) / max(resid.size - th.size, 1)
+        P = s2 * np.linalg.inv(Z.T @ Z)
+    except np.linalg.LinAlgError:
+        P = np.full((th.size, th.size), np.nan)
+    return th, P
+
+
 def simulate(num, den, h: float, u, delay_s=0.0) -> np.ndarray:
     """Exact response of ``num/den e^{-delay_s s}`` (zero initial state) to the ZOH input
     sequence ``u``; several inputs: ``u`` of shape (N, r), ``num`` (r, m+1), ``delay_s``
@@ -284,31 +357,14 @@ def srivc(u, y, model, h: float, den0, num0, delay_s=0.0, window=None, err_windo
     change = float("nan")
     with np.errstate(all="ignore"):
         for it in range(1, max_iter + 1):
-            sp = [np.r_[1.0, np.zeros(i)] for i in range(n + 1)]          # s^i
-            yf = [_foh_filter(sp[i], den, h, y) for i in range(n + 1)]
-            uf = [[_zoh_response(sp[j], den, h, dl[k], U[:, k]) for j in range(m + 1)] for k in range(r_in)]
-            den2 = np.polymul(den, den)
-            xf = [sum(_zoh_response(np.polymul(sp[i], num[k]), den2, h, dl[k], U[:, k]) for k in range(r_in))
-                  for i in range(n)]
+            yf, uf, xf = filtered_signals(den, num, h, y, U, dl, m)
             ucols = [uf[k][m - j] for k in range(r_in) for j in range(m + 1)]
             Phi = np.column_stack([-yf[n - k] for k in range(1, n + 1)] + ucols)[win]
             Z = np.column_stack([-xf[n - k] for k in range(1, n + 1)] + ucols)[win]
-            target = yf[n][win]
-            scale = np.sqrt(np.sum(Z * Z, axis=0))
-            scale[scale == 0] = 1.0
-            try:
-                th_new = np.linalg.solve((Z / scale).T @ (Phi / scale), (Z / scale).T @ target) / scale
-            except np.linalg.LinAlgError:
+            step = iv_solve(Phi, Z, yf[n][win])
+            if step is None:
                 break
-            if not np.all(np.isfinite(th_new)):
-                break
-            th = th_new
-            resid = target - Phi @ th
-            try:
-                s2 = float(resid @ resid) / max(resid.size - th.size, 1)
-                P = s2 * np.linalg.inv(Z.T @ Z)
-            except np.linalg.LinAlgError:
-                P = np.full((p, p), np.nan)
+            th, P = step
             new_den = _stabilise(np.r_[1.0, th[:n]])
             new_num = th[n:].reshape(r_in, m + 1)
             old = np.r_[den[1:], num.ravel()]
