@@ -22,12 +22,14 @@ loaded and MathJax has typeset the page, and fails when a page
   before the next drawing cell, by a paragraph that starts ``Figure N``/``Fig N`` or
   ``Static stand-in N`` (images inside collapsed solutions are exempt).
 
+* shows its first result more than :data:`MAX_FIRST_RESULT_PX` (1,200 px) from the top at 1280 px:
+  a reader meets a figure, a table or a cell's output (printed text, a computed list, a result
+  table folded under its summary line; not one inside a closed dropdown) within the first screen
+  and a half.  Prose pages, with no result at all, are exempt.
+
 It prints, per page, the page height in px at both widths, the number of elements wider than
-the column, and how far down (px at 1280 px) the first result is (a figure, a table or a cell's
-output: printed text, a computed list, a result table folded under its summary line; not one
-inside a closed dropdown; "-" for prose pages), and lists the pages whose first result is more
-than :data:`MAX_FIRST_RESULT_PX` (1,200 px) down.  That target is reported, not enforced: five
-pages still miss it.  ``--measure-only`` reports everything without failing.
+the column, and how far down (px at 1280 px) the first result is ("-" for prose pages);
+``--measure-only`` reports everything without failing.
 
 Screenshots are written to ``_build/screenshots/``.  Usage: ``python tests/book_check.py [_build/html]``.
 """
@@ -237,6 +239,10 @@ def check_page(driver, page: Path, shots: Path, html_dir: Path) -> list[str]:
         elif d["pagewide"]:
             problems.append(f"the page scrolls sideways at {label}")
     problems += internal_notes(visible, data.get("notes") or data["full"], name)
+    first = data.get("first")
+    if first is not None and first > MAX_FIRST_RESULT_PX:
+        problems.append(f"the first result is {first} px from the top at 1280 px (more than "
+                        f"{MAX_FIRST_RESULT_PX}): bring a figure, a table or a result forward")
     if data["height"] > MAX_HEIGHT_PX:
         problems.append(f"page is {data['height']} px high at 1280 px (more than {MAX_HEIGHT_PX}): "
                         "split it into pages of one idea")
@@ -291,9 +297,6 @@ def main(argv=None) -> int:
     print("page height [px] and elements wider than the column, at 1280 px | 420 px; top of the first result at 1280 px:")
     for name, (h, w, hp, wp, first) in MEASURES.items():
         print(f"  {name:45s} {h:8d} {w:4d} | {hp:8d} {wp:4d} | {'-' if first is None else first:>6}")
-    late = {n: m[4] for n, m in MEASURES.items() if m[4] is not None and m[4] > MAX_FIRST_RESULT_PX}
-    print(f"first result more than {MAX_FIRST_RESULT_PX} px down (target, not enforced): "
-          + (", ".join(f"{n} {px}" for n, px in late.items()) or "none"))
     print(f"book_check: {len(pages) - failed} pages ok, {failed} with problems; screenshots in {shots}")
     return 0 if measure_only else (1 if failed else 0)
 
