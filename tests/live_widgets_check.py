@@ -25,7 +25,8 @@ What it does (run by ``.ci/run``; about a minute):
 ``--controls [NOTEBOOK ...]`` runs the controls check instead: each widget notebook (Chapters 4, 5
 and 6.2; default all three) run whole (Run All) in JupyterLab, every control of its widget moved
 once, each move waited for until the figure is redrawn, then every other page of Chapters 4, 5, 6.1
-and 6.2 run whole; it fails on an error output, a widget error, a traceback, a control that does
+and 6.2 run whole, each notebook saved after its run (git status clean, as in 5. above); it fails on
+an error output, a widget error, a traceback, a control that does
 not answer, or a Chapter 4 or 5 median latency over its bound (kernel side, as the widget's busy
 line reports it: 0.3 s on a quiet machine, 1 s times the load per core on a busy one), and prints
 the kernel-side and browser-side latency of every control.
@@ -220,7 +221,9 @@ def _git_with_filter(folder: Path) -> None:
     py = sys.executable
     _git(folder, "config", "filter.nbstripout.clean", f'"{py}" -m nbstripout --keep-id')
     _git(folder, "config", "filter.nbstripout.smudge", "cat")
-    _git(folder, "config", "filter.nbstripout.extrakeys", "cell.metadata.user_expressions")
+    sys.path.insert(0, str(ROOT / "tools"))
+    from strip_notebooks import FILTER_EXTRA_KEYS
+    _git(folder, "config", "filter.nbstripout.extrakeys", FILTER_EXTRA_KEYS)
     shutil.copy(ROOT / ".gitattributes", folder / ".gitattributes")
     (folder / ".gitignore").write_text(".jupyter/\n.ipynb_checkpoints/\n*.log\n")
     _git(folder, "add", "-A")
@@ -244,9 +247,9 @@ def _save_and_compare(drv, folder: Path, notebook: str) -> list[str]:
     # git lists a file whose size changed as modified without running the clean filter (a known
     # limit of git filters; `git diff` shows nothing): what git would store is what `git add`
     # stages, so stage the reader's file (in this throwaway copy) and compare with the commit
-    diff = subprocess.run(["git", "diff", "--quiet"], cwd=folder, timeout=120).returncode
+    diff = subprocess.run(["git", "diff", "--quiet", "--", notebook], cwd=folder, timeout=120).returncode
     _git(folder, "add", "-u")
-    status = _git(folder, "status", "--porcelain").strip()
+    status = _git(folder, "status", "--porcelain", "--", notebook).strip()
     if diff or status:
         problems.append(f"after Run All and Save, git sees a change (git diff exit {diff}): {status}")
     saved = nbformat.read(path, as_version=4)
@@ -500,9 +503,10 @@ def controls_check(notebooks: list[str], max_latency: float, quiet_latency: floa
                    pages: tuple = CHAPTER_PAGES) -> int:
     """Run each widget notebook (Run All) in JupyterLab and move every control of its widget
     once, waiting for the new figure; then run each of ``pages`` (the other pages of Chapters
-    4-6.2) whole.  Fails on an error output, a widget error, a traceback, a control that does
-    not answer (its state changes and the figure is redrawn), or a Chapter 4 or 5 median update
-    latency over its bound.
+    4-6.2) whole; save every notebook after its run, in a git copy with the nbstripout filter.
+    Fails on an error output, a widget error, a traceback, a control that does not answer (its
+    state changes and the figure is redrawn), a Chapter 4 or 5 median update latency over its
+    bound, or a save that git sees as a change (or that keeps none of the reader's outputs).
 
     Two latencies are measured per move: in the kernel, from the new setting to the new figure
     (what the widget's busy line reports: the issue's measure), and in the browser, from the key
@@ -514,6 +518,7 @@ def controls_check(notebooks: list[str], max_latency: float, quiet_latency: floa
     maximum per notebook, and every control's two times."""
     work = Path(tempfile.mkdtemp(prefix="tuken-controls-"))
     shutil.copytree(ROOT / "notebooks", work / "notebooks", ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+    _git_with_filter(work / "notebooks")
     port, token = _free_port(), secrets.token_hex(16)
     log = open(work / "jupyterlab.log", "w")
     lab = drv = None
@@ -534,6 +539,8 @@ def controls_check(notebooks: list[str], max_latency: float, quiet_latency: floa
             errs = drv.execute_script(PAGE_ERRORS)
             if errs:
                 problems.append(f"{nb}: the page shows errors: {errs}")
+            # then Save, as a reader does: git sees no change, the reader's outputs stay in the file
+            problems += [f"{nb}: {p}" for p in _save_and_compare(drv, work / "notebooks", nb)]
             # stop the kernel, so that the next notebook has the machine to itself
             drv.execute_script("window.jupyterapp.shell.currentWidget.sessionContext.shutdown()")
             time.sleep(1.0)
@@ -550,8 +557,8 @@ def controls_check(notebooks: list[str], max_latency: float, quiet_latency: floa
         print(f"live: JupyterLab log kept in {work / 'jupyterlab.log'}")
         return 1
     shutil.rmtree(work, ignore_errors=True)
-    print(f"live: controls ok ({len(runs)} notebooks run whole, no error; every control of the "
-          f"{len(notebooks)} widgets moved once, each redrew its figure)")
+    print(f"live: controls ok ({len(runs)} notebooks run whole and saved, no error, git status clean; every "
+          f"control of the {len(notebooks)} widgets moved once, each redrew its figure)")
     return 0
 
 

@@ -19,7 +19,7 @@ import pytest
 from nbcache import NOTEBOOKS, ROOT, execute
 
 sys.path.insert(0, str(ROOT / "tools"))
-from strip_notebooks import dumps, is_checked, strip  # noqa: E402
+from strip_notebooks import FILTER_EXTRA_KEYS, LANGUAGE_INFO, dumps, is_checked, strip  # noqa: E402
 
 FLOAT = re.compile(r"(?<![\w.])(\d+)\.(\d+)(?:[eE][-+]?\d+)?(?![\w.])")
 MAX_DIGITS = 8  # a float printed with more significant digits is a raw repr, not for a reader
@@ -67,6 +67,18 @@ def test_shown_numbers_are_rounded(executed):
     assert not bad, f"{executed.path.name} shows unrounded floats:\n" + "\n".join(bad[:20])
 
 
+@pytest.mark.slow
+def test_cells_the_book_removes_show_nothing(executed):
+    """A ``remove-cell`` cell (set-up, prose numbers, claims) produces no output: the book leaves it
+    out, and JupyterLab would show its output (its input is folded, but running a cell unfolds
+    what it prints), so the live page would read differently from the built one."""
+    assert executed.error is None, f"{executed.path.name} did not execute"
+    shown = [f"cell {i}: {c.outputs[0].get('output_type')} from {c.source.splitlines()[-1][:60]!r}"
+             for i, c in enumerate(executed.notebook.cells)
+             if c.cell_type == "code" and "remove-cell" in c.get("metadata", {}).get("tags", []) and c.get("outputs")]
+    assert not shown, f"{executed.path.name}: hidden cells with output:\n" + "\n".join(shown)
+
+
 def _stored(path):
     """The text git stores for *path* (its index entry), or the file itself outside a git checkout
     or for a notebook not yet added."""
@@ -101,6 +113,17 @@ def test_notebooks_are_stored_without_outputs():
         if dumps(clean) != text:
             dirty.append(f"{p.name}: not in its stored form (python tools/strip_notebooks.py)")
     assert not dirty, "\n".join(dirty)
+
+
+def test_the_readme_filter_strips_what_a_save_adds():
+    """The nbstripout filter of README "Tests" drops what a reader's Save writes that the stored
+    form has not (the Python version, the inline expressions), and the stored form carries the
+    language information ipykernel writes (so a Save changes nothing else)."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert f'git config filter.nbstripout.extrakeys "{FILTER_EXTRA_KEYS}"' in readme
+    for p in NOTEBOOKS:
+        info = json.loads(_stored(p))["metadata"]["language_info"]
+        assert info == LANGUAGE_INFO, p.name
 
 
 def test_every_notebook_checks_its_headline_results():

@@ -30,7 +30,7 @@ def test_quoted_values_are_printed_values():
 
 
 def test_quoted_rejects_a_computed_number():
-    assert reference.quoted("46.16", "0.430") == ("46.16", "0.430")
+    assert reference.quoted("46.16", "0.430") is None      # checked, and no output in a hidden cell
     with pytest.raises(ValueError, match="1198.5"):
         reference.quoted("1198.5")      # speed_from_reference_count(2168): computed, not printed
 

@@ -35,6 +35,14 @@ DROPPED_CELL_KEYS = ("collapsed", "ExecuteTime", "execution", "heading_collapsed
                      "user_expressions")
 HIDDEN_SOURCE_TAGS = ("remove-cell", "remove-input", "hide-input")
 KERNEL_DISPLAY_NAME = "Python 3 (ipykernel)"
+#: the language information ipykernel writes on Save, without the Python version (which differs
+#: between readers' machines; the nbstripout filter drops it, FILTER_EXTRA_KEYS)
+LANGUAGE_INFO = {"codemirror_mode": {"name": "ipython", "version": 3}, "file_extension": ".py",
+                 "mimetype": "text/x-python", "name": "python", "nbconvert_exporter": "python",
+                 "pygments_lexer": "ipython3"}
+#: what the nbstripout git filter strips besides outputs (README "Tests"): the inline expressions
+#: jupyterlab-myst evaluated and the Python version of the kernel that saved the notebook
+FILTER_EXTRA_KEYS = "cell.metadata.user_expressions metadata.language_info.version"
 
 
 def _src(cell) -> str:
@@ -57,6 +65,7 @@ def strip(nb: dict) -> bool:
         # the name JupyterLab writes back on Save (ipykernel's kernelspec): stored so, a save
         # changes nothing
         spec["display_name"] = KERNEL_DISPLAY_NAME
+        nb["metadata"]["language_info"] = json.loads(json.dumps(LANGUAGE_INFO))
     for cell in nb.get("cells", []):
         md = cell.setdefault("metadata", {})
         for key in DROPPED_CELL_KEYS:
@@ -64,15 +73,14 @@ def strip(nb: dict) -> bool:
         tags = md.get("tags", [])
         hide = any(t in tags for t in HIDDEN_SOURCE_TAGS)
         jup = md.get("jupyter", {})
+        # a helper cell's input is folded; its output is not (JupyterLab unfolds it when the cell
+        # runs, so a folded output would only make a reader's Save change the file): a cell the
+        # book removes prints nothing (tests/test_notebooks.py)
+        jup.pop("outputs_hidden", None)
         if hide:
             jup["source_hidden"] = True
-            if "remove-cell" in tags:
-                jup["outputs_hidden"] = True
-            else:
-                jup.pop("outputs_hidden", None)
         else:
             jup.pop("source_hidden", None)
-            jup.pop("outputs_hidden", None)
         if jup:
             md["jupyter"] = jup
         else:

@@ -511,19 +511,22 @@ def _typed_numbers() -> frozenset:
     return frozenset(out)
 
 
-def quoted(*texts: str) -> tuple[str, ...]:
+def quoted(*texts: str) -> None:
     """Mark numbers that a page's prose quotes from the dissertation (printed values, not results).
 
     Each ``text`` must be a number typed in ``tuken/data/printed/`` exactly as written (``"0.36"``,
     ``"46.16"``), so a computed number cannot pass as a quotation; ``ValueError`` otherwise.  The
     notebooks call it in a hidden cell right after a prose cell that quotes printed values (the
-    prose-number check of the test suite reads these calls).
+    prose-number check of the test suite reads these calls).  It returns nothing, so that the
+    hidden cell shows no output in JupyterLab either (the book removes the cell).
 
     >>> quoted("5.46", "0.36")
-    ('5.46', '0.36')
+    >>> quoted("5.461")
+    Traceback (most recent call last):
+    ...
+    ValueError: not printed values typed in tuken/data/printed: ['5.461']
     """
     typed = _typed_numbers()
     missing = [t for t in texts if t.lstrip("-\u2212") not in typed]
     if missing:
         raise ValueError(f"not printed values typed in tuken/data/printed: {missing}")
-    return texts
