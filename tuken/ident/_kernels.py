@@ -28,6 +28,37 @@ __all__ = ["ud_rls_rows", "chain_filter", "listing_error", "els_prediction"]
 
 
 @njit
+def _ud_measurement(U, D, th, phi, err, lam, f, v, K):
+    """One Bierman-Thornton U-D measurement update in place, as
+    :func:`tuken.ident.rls.ud_update` does it (``f``, ``v``, ``K``: work arrays)."""
+    n = D.shape[0]
+    # f = U^T phi, v = D f
+    for jc in range(n):
+        acc = 0.0
+        for i in range(jc):
+            acc += U[i, jc] * phi[i]
+        f[jc] = phi[jc] + acc
+    for jc in range(n):
+        v[jc] = D[jc] * f[jc]
+    alpha = 1.0 + v[0] * f[0]
+    D[0] = D[0] / alpha / lam
+    K[0] = v[0]
+    for jc in range(1, n):
+        a_last = alpha
+        alpha = a_last + v[jc] * f[jc]
+        D[jc] = D[jc] * a_last / alpha / lam
+        pp = -f[jc] / a_last
+        for i in range(jc):
+            uij = U[i, jc]
+            U[i, jc] = uij + K[i] * pp
+            K[i] = K[i] + uij * v[jc]
+        K[jc] = v[jc]
+    g = err / alpha
+    for i in range(n):
+        th[i] += K[i] * g
+
+
+@njit
 def _ud_rows(Phi, target, js, p0, lam, reject):
     n = Phi.shape[1]
     U = np.eye(n)
@@ -54,30 +85,7 @@ def _ud_rows(Phi, target, js, p0, lam, reject):
         for i in range(n):
             s += th[i] * Phi[j, i]
         err = y - s
-        # ud_update: f = U^T phi, v = D f
-        for jc in range(n):
-            acc = 0.0
-            for i in range(jc):
-                acc += U[i, jc] * Phi[j, i]
-            f[jc] = Phi[j, jc] + acc
-        for jc in range(n):
-            v[jc] = D[jc] * f[jc]
-        alpha = 1.0 + v[0] * f[0]
-        D[0] = D[0] / alpha / lam
-        K[0] = v[0]
-        for jc in range(1, n):
-            a_last = alpha
-            alpha = a_last + v[jc] * f[jc]
-            D[jc] = D[jc] * a_last / alpha / lam
-            pp = -f[jc] / a_last
-            for i in range(jc):
-                uij = U[i, jc]
-                U[i, jc] = uij + K[i] * pp
-                K[i] = K[i] + uij * v[jc]
-            K[jc] = v[jc]
-        g = err / alpha
-        for i in range(n):
-            th[i] += K[i] * g
+        _ud_measurement(U, D, th, Phi[j], err, lam, f, v, K)
     return th
 
 
@@ -239,30 +247,7 @@ def _els(u, y, na, nb, nc, p0, lam):
                 e = np.nan
             else:
                 e = y[k] - s
-                # ud_update: f = U^T phi, v = D f
-                for jc in range(n):
-                    acc = 0.0
-                    for i in range(jc):
-                        acc += U[i, jc] * phi[i]
-                    f[jc] = phi[jc] + acc
-                for jc in range(n):
-                    v[jc] = D[jc] * f[jc]
-                alpha = 1.0 + v[0] * f[0]
-                D[0] = D[0] / alpha / lam
-                K[0] = v[0]
-                for jc in range(1, n):
-                    a_last = alpha
-                    alpha = a_last + v[jc] * f[jc]
-                    D[jc] = D[jc] * a_last / alpha / lam
-                    pp = -f[jc] / a_last
-                    for i in range(jc):
-                        uij = U[i, jc]
-                        U[i, jc] = uij + K[i] * pp
-                        K[i] = K[i] + uij * v[jc]
-                    K[jc] = v[jc]
-                g = e / alpha
-                for i in range(n):
-                    th[i] += K[i] * g
+                _ud_measurement(U, D, th, phi, e, lam, f, v, K)
         eps[k] = e
         for i in range(n):
             hist[k, i] = th[i]
