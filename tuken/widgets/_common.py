@@ -9,6 +9,7 @@ so a setting seen before answers at once and a callback can say when it must com
 from __future__ import annotations
 
 import io
+import time
 
 __all__ = ["BlitFigure", "Memo", "busy_indicator", "canvas", "done_html", "interactive_figure", "png", "show_png"]
 
@@ -159,13 +160,11 @@ class busy_indicator:
         self.seconds: list[float] = []
 
     def __enter__(self):
-        import time
         self._t0 = time.perf_counter()
         self.widget.value = BUSY_HTML
         return self
 
     def __exit__(self, *exc):
-        import time
         dt = time.perf_counter() - self._t0
         self.seconds.append(dt)
         self.widget.value = done_html(dt, len(self.seconds))

@@ -23,7 +23,7 @@ from tuken.design import pole_placement
 from tuken.design.dissertation import PLANT_6_1, PLANT_6_10
 from tuken.design.safe import ENGINE_PLANT_Z
 from tuken.plots.ch5_controller_design import max_r1_root, observer_sweep
-from tuken.widgets._common import BlitFigure
+from tuken.widgets._common import BlitFigure, interactive_figure
 
 __all__ = ["PLANTS", "DesignView", "DesignFigure", "explore_design", "design_widget"]
 
@@ -207,8 +207,8 @@ class DesignFigure(BlitFigure):
         ax.set_ylim(*lim)
         return True
 
-    def update(self, v: DesignView, sweep) -> None:
-        """Show ``v`` (and ``sweep``).
+    def update(self, v: DesignView, sweep=None) -> None:
+        """Show ``v`` and ``sweep``, by default the explorer's sweep for ``v``'s settings.
 
         Sets ``self.full`` (the next :meth:`png` must draw everything: the first time) and
         ``self.stale``, the panels whose axis limits changed, which :meth:`png` redraws;
@@ -217,6 +217,8 @@ class DesignFigure(BlitFigure):
         decades on the sweep, fixed steps in the z-plane), so most moves of any control
         redraw only data, and the others one or two panels.
         """
+        if sweep is None:
+            sweep = _sweep(v.plant, v.tau, v.integrator, v.cancel_zeros)
         full = not self._laid_out
         stale = set()
         for key in ("y", "u", "y_dist", "u_dist"):
@@ -292,17 +294,8 @@ def design_widget(plant: str = "Eq 6.10 (3rd order)", tau: float = 0.30, a_o: fl
         integrator=W.Checkbox(value=integrator, description="integrator"),
         cancel_zeros=W.Checkbox(value=cancel_zeros, description="cancel zeros"),
     )
-    figure = DesignFigure()
-    from tuken.widgets._common import busy_indicator, show_png
-    busy = busy_indicator()
 
     def update(plant, tau, a_o, integrator, cancel_zeros):
-        with busy:
-            view = explore_design(plant, tau, a_o, integrator, cancel_zeros, draw=False)
-            figure.update(view, _sweep(plant, view.tau, view.integrator, view.cancel_zeros))
-            show_png(figure.png())
-        return view
+        return explore_design(plant, tau, a_o, integrator, cancel_zeros, draw=False)
 
-    w = W.interactive(update, **controls)
-    w.figure = figure
-    return busy.attach(w)
+    return interactive_figure(update, DesignFigure(), controls)
